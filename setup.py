@@ -1,0 +1,32 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'wism_planner'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    description='Shortest Dubins tours through target points: WiSM-EA and the IRIS DTP solver',
+    long_description=open('README.md', encoding='utf-8').read(),
+    long_description_content_type='text/markdown',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', glob('launch/*')),
+        ('share/' + package_name + '/config', glob('config/*')),
+    ],
+    install_requires=['setuptools', 'numpy>=1.23', 'numba>=0.57', 'elkai>=2.0', 'matplotlib>=3.5'],
+    extras_require={
+        'test': ['pytest>=7', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6'],
+    },
+    zip_safe=True,
+    entry_points={
+        'console_scripts': [
+            'wism-dtp = wism_planner.cli:dtp_main',
+        ],
+    },
+)

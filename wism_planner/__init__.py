@@ -1,0 +1,36 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+wism_planner: shortest curvature-constrained tours for a Dubins vehicle.
+
+The geometric core: Dubins maneuvers (:mod:`wism_planner.dubins`), the Dubins
+Interval Problem lower bound (:mod:`wism_planner.intervals`) and IRIS, the solver
+of the Dubins Touring Problem (:mod:`wism_planner.dtp`).  Nothing here needs ROS.
+"""
+
+from .dtp import DTPSolution, solve_dtp
+from .dubins import dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver
+from .intervals import dip_length
+
+__all__ = [
+    'DTPSolution',
+    'dip_length',
+    'dubins_length',
+    'dubins_lengths',
+    'dubins_maneuver',
+    'sample_maneuver',
+    'solve_dtp',
+]

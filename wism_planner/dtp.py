@@ -1,0 +1,471 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The Dubins Touring Problem (DTP): best headings for a given visiting sequence.
+
+``solve_dtp`` implements IRIS, the iteratively-refined informed sampling of Faigl et
+al. (ECMR 2017): every location holds a list of heading intervals that partition the
+circle; the lower bound is the shortest closed walk that picks one interval per
+location with Dubins Interval Problem (DIP) edge costs; the intervals that the
+lower-bound tour selects are split until it selects only intervals at the current
+resolution, which then doubles up to ``k_max``.  Feasible tours come from a dynamic
+program over the interval bounds and the lower-bound headings, followed by a local
+heading polish.  It is anytime: it stops on the gap, on ``k_max`` or on the time limit
+and returns the best feasible tour found with its lower bound.
+"""
+
+from dataclasses import dataclass
+import math
+import time
+
+import numba as nb
+import numpy as np
+
+from .dubins import _atan2, _mod2pi, _normalized_length, check_turning_radius, TWO_PI
+from .intervals import dip_kernel
+
+# An interval counts as at the resolution when its width is within this factor of it.
+_WIDTH_SLACK = 1.0 + 1e-9
+# Smallest heading step of the local polish (radians).
+_POLISH_MIN_STEP = 1e-7
+# Sweeps over all headings per polish step size.
+_POLISH_SWEEPS = 3
+
+
+@dataclass(frozen=True)
+class DTPSolution:
+    """
+    A solved Dubins Touring Problem.
+
+    ``headings[i]`` (radians, in [0, 2*pi)) is the heading at ``points[sequence[i]]``;
+    ``cost`` is the length (m) of the feasible tour with those headings (open tours
+    omit the closing maneuver) and ``lower_bound`` a proven lower bound on the optimum.
+    """
+
+    sequence: np.ndarray
+    headings: np.ndarray
+    cost: float
+    lower_bound: float
+    gap: float
+    closed: bool
+    turning_radius: float
+    intervals: int
+    max_intervals: int
+    resolution: int
+    iterations: int
+    elapsed: float
+    stop_reason: str
+
+    def summary(self) -> str:
+        """One line with the cost, lower bound and gap."""
+        return (f'cost {self.cost:.6f}  lower bound {self.lower_bound:.6f}  '
+                f'gap {100.0 * self.gap:.3f} %  ({self.iterations} iterations, '
+                f'{self.intervals} intervals, resolution {self.resolution}, '
+                f'{self.elapsed:.3f} s, stopped on {self.stop_reason})')
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _update_edges(edges, points, starts, widths, counts, dirty, closed):
+    """Recompute the DIP of every edge entry that touches a dirty interval."""
+    n = points.shape[0]
+    n_edges = n if closed else n - 1
+    for e in range(n_edges):
+        i = e
+        k = (e + 1) % n
+        for a in range(counts[i]):
+            for b in range(counts[k]):
+                if dirty[i, a] or dirty[k, b]:
+                    edges[e, a, b] = dip_kernel(
+                        points[i, 0], points[i, 1], starts[i, a], widths[i, a],
+                        points[k, 0], points[k, 1], starts[k, b], widths[k, b])[0]
+    for i in range(n):
+        for a in range(counts[i]):
+            dirty[i, a] = False
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _shortest_walk(weights, counts, closed, choice):
+    """
+    Shortest walk that picks one state per location, with edge weights ``weights``.
+
+    ``weights[e, a, b]`` is the cost from state a at location e to state b at the next
+    location.  Closed walks return to the starting state: one DP pass per state of the
+    location with the fewest states, O(min k * sum k_i k_(i+1)).  Writes the chosen
+    state per location into ``choice`` and returns the walk's cost.
+    """
+    n = counts.shape[0]
+    cap = weights.shape[1]
+    n_edges = n if closed else n - 1
+    first = 0
+    if closed:
+        for i in range(n):
+            if counts[i] < counts[first]:
+                first = i
+    f = np.empty(cap)
+    g = np.empty(cap)
+    back = np.zeros((n, cap), dtype=np.int64)
+    best = np.inf
+    best_start = 0
+    n_starts = counts[first] if closed else 1
+    for rep in range(2):
+        # Pass 0 finds the best start state; pass 1 repeats it with back-pointers.
+        for s in range(n_starts if rep == 0 else 1):
+            start = s if rep == 0 else best_start
+            i = first
+            if closed:
+                for a in range(counts[i]):
+                    f[a] = np.inf
+                f[start] = 0.0
+            else:
+                for a in range(counts[i]):
+                    f[a] = 0.0
+            for step in range(n_edges):
+                e = (first + step) % n
+                k = (e + 1) % n
+                for b in range(counts[k]):
+                    g[b] = np.inf
+                for a in range(counts[i]):
+                    fa = f[a]
+                    if fa == np.inf:
+                        continue
+                    for b in range(counts[k]):
+                        v = fa + weights[e, a, b]
+                        if v < g[b]:
+                            g[b] = v
+                            if rep == 1:
+                                back[k, b] = a
+                for b in range(counts[k]):
+                    f[b] = g[b]
+                i = k
+            if closed:
+                total = f[start]
+                end = start
+            else:
+                end = 0
+                for b in range(counts[i]):
+                    if f[b] < f[end]:
+                        end = b
+                total = f[end]
+            if rep == 0 and total < best:
+                best = total
+                best_start = start
+            if rep == 1:
+                # Walk the back-pointers from the last location to the first.
+                choice[i] = end
+                for _ in range(n_edges - (1 if closed else 0)):
+                    k = i
+                    i = (k - 1) % n
+                    choice[i] = back[k, choice[k]]
+                if closed:
+                    choice[first] = start
+                best = total
+    return best
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _split_selected(starts, widths, counts, dirty, choice, min_width):
+    """Halve every selected interval wider than ``min_width``; return how many were split."""
+    n = counts.shape[0]
+    n_split = 0
+    for i in range(n):
+        a = choice[i]
+        if widths[i, a] > min_width * _WIDTH_SLACK:
+            half = 0.5 * widths[i, a]
+            widths[i, a] = half
+            b = counts[i]
+            starts[i, b] = starts[i, a] + half
+            widths[i, b] = half
+            dirty[i, a] = True
+            dirty[i, b] = True
+            counts[i] = b + 1
+            n_split += 1
+    return n_split
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _dubins_matrix(points, candidates, n_candidates, closed, weights):
+    """Fill ``weights[e, a, b]`` with unit-radius Dubins lengths between candidate headings."""
+    n = points.shape[0]
+    n_edges = n if closed else n - 1
+    for e in range(n_edges):
+        k = (e + 1) % n
+        dx = points[k, 0] - points[e, 0]
+        dy = points[k, 1] - points[e, 1]
+        phi = _atan2(dy, dx)
+        d = math.sqrt(dx * dx + dy * dy)
+        for a in range(n_candidates[e]):
+            alpha = candidates[e, a] - phi
+            row = weights[e, a]
+            heads = candidates[k]
+            for b in range(n_candidates[k]):
+                row[b] = _normalized_length(alpha, heads[b] - phi, d)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _leg(points, i, k, hi, hk):
+    dx = points[k, 0] - points[i, 0]
+    dy = points[k, 1] - points[i, 1]
+    phi = _atan2(dy, dx)
+    return _normalized_length(hi - phi, hk - phi, math.sqrt(dx * dx + dy * dy))
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _tour_length(points, headings, closed):
+    n = points.shape[0]
+    total = 0.0
+    for i in range(n if closed else n - 1):
+        k = (i + 1) % n
+        total += _leg(points, i, k, headings[i], headings[k])
+    return total
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _polish(points, headings, closed, step):
+    """Hill-climb each heading against its two legs with a shrinking step (LIO idea)."""
+    n = points.shape[0]
+    while step >= _POLISH_MIN_STEP:
+        # Coordinate descent zigzags on smooth valleys: a few sweeps per step suffice.
+        improved = True
+        sweeps = 0
+        while improved and sweeps < _POLISH_SWEEPS:
+            improved = False
+            sweeps += 1
+            for i in range(n):
+                prev = (i - 1) % n
+                nxt = (i + 1) % n
+                has_prev = closed or i > 0
+                has_next = closed or i < n - 1
+                h = headings[i]
+                current = 0.0
+                if has_prev:
+                    current += _leg(points, prev, i, headings[prev], h)
+                if has_next:
+                    current += _leg(points, i, nxt, h, headings[nxt])
+                for direction in (1.0, -1.0):
+                    trial = h + direction * step
+                    value = 0.0
+                    if has_prev:
+                        value += _leg(points, prev, i, headings[prev], trial)
+                    if has_next:
+                        value += _leg(points, i, nxt, trial, headings[nxt])
+                    if value < current - 1e-12:
+                        headings[i] = _mod2pi(trial)
+                        current = value
+                        improved = True
+                        break
+        step *= 0.5
+    return _tour_length(points, headings, closed)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _lower_bound_headings(points, starts, widths, choice, closed, out_heads):
+    """DIP headings of the lower-bound tour: out_heads[i] = (arrival, departure) at i."""
+    n = points.shape[0]
+    for i in range(n):
+        out_heads[i, 0] = starts[i, choice[i]]
+        out_heads[i, 1] = starts[i, choice[i]]
+    for e in range(n if closed else n - 1):
+        k = (e + 1) % n
+        a = choice[e]
+        b = choice[k]
+        _, h1, h2 = dip_kernel(points[e, 0], points[e, 1], starts[e, a], widths[e, a],
+                               points[k, 0], points[k, 1], starts[k, b], widths[k, b])
+        out_heads[e, 1] = h1
+        out_heads[k, 0] = h2
+
+
+def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit):
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f'points must be an (n, 2) array of x, y; got shape {pts.shape}')
+    n = pts.shape[0]
+    if n == 0:
+        raise ValueError('points is empty: at least one location is needed')
+    finite = np.all(np.isfinite(pts), axis=1)
+    if not np.all(finite):
+        bad = int(np.flatnonzero(~finite)[0])
+        raise ValueError(f'points must be finite; point {bad} is {pts[bad].tolist()}')
+    seq = np.asarray(sequence)
+    if seq.ndim != 1 or seq.shape[0] != n:
+        raise ValueError(f'sequence must list each of the {n} locations once; got shape '
+                         f'{seq.shape}')
+    # Floats are accepted when they are whole numbers (NaN compares unequal).
+    if seq.dtype.kind not in 'iuf' or not np.all(seq == np.round(seq)):
+        raise ValueError('sequence must hold integer indices')
+    seq = seq.astype(np.int64)
+    if not np.array_equal(np.sort(seq), np.arange(n)):
+        raise ValueError(f'sequence must be a permutation of range({n})')
+    r = check_turning_radius(turning_radius)
+    if isinstance(k_max, bool) or int(k_max) != k_max or k_max < 1:
+        raise ValueError(f'k_max must be a positive integer; got {k_max!r}')
+    g = float(gap_tolerance)
+    if not (math.isfinite(g) and g >= 0.0):
+        raise ValueError(f'gap_tolerance must be a finite number >= 0; got {gap_tolerance!r}')
+    if time_limit is not None:
+        t = float(time_limit)
+        if not (t > 0.0) or math.isnan(t):
+            raise ValueError(f'time_limit must be positive or None; got {time_limit!r}')
+    return pts, seq, r
+
+
+class _IrisState:
+    """Interval lists and DIP edge matrices of one IRIS run (unit turning radius)."""
+
+    def __init__(self, points, closed):
+        self.points = points
+        self.closed = closed
+        n = points.shape[0]
+        self.n_edges = n if closed else n - 1
+        self.capacity = 16
+        self.counts = np.ones(n, dtype=np.int64)
+        self.starts = np.zeros((n, self.capacity))
+        self.widths = np.zeros((n, self.capacity))
+        self.widths[:, 0] = TWO_PI
+        self.dirty = np.zeros((n, self.capacity), dtype=np.bool_)
+        self.dirty[:, 0] = True
+        self.edges = np.zeros((max(self.n_edges, 1), self.capacity, self.capacity))
+        self.choice = np.zeros(n, dtype=np.int64)
+
+    def _grow(self):
+        cap = 2 * self.capacity
+        n = self.points.shape[0]
+        for name in ('starts', 'widths', 'dirty'):
+            old = getattr(self, name)
+            new = np.zeros((n, cap), dtype=old.dtype)
+            new[:, :self.capacity] = old
+            setattr(self, name, new)
+        edges = np.zeros((self.edges.shape[0], cap, cap))
+        edges[:, :self.capacity, :self.capacity] = self.edges
+        self.edges = edges
+        self.capacity = cap
+
+    def lower_bound(self):
+        _update_edges(self.edges, self.points, self.starts, self.widths, self.counts,
+                      self.dirty, self.closed)
+        return _shortest_walk(self.edges, self.counts, self.closed, self.choice)
+
+    def split(self, resolution):
+        if self.counts.max() >= self.capacity:
+            self._grow()
+        return _split_selected(self.starts, self.widths, self.counts, self.dirty, self.choice,
+                               TWO_PI / resolution)
+
+    def upper_bound(self, incumbent):
+        """Best feasible headings over the interval bounds and lower-bound headings."""
+        n = self.points.shape[0]
+        lb_heads = np.empty((n, 2))
+        _lower_bound_headings(self.points, self.starts, self.widths, self.choice, self.closed,
+                              lb_heads)
+        extra = 3 if incumbent is not None else 2
+        m = int(self.counts.max()) + extra
+        candidates = np.zeros((n, m))
+        n_candidates = self.counts + extra
+        for i in range(n):
+            k = self.counts[i]
+            candidates[i, :k] = self.starts[i, :k]
+            candidates[i, k:k + 2] = lb_heads[i]
+            if incumbent is not None:
+                candidates[i, k + 2] = incumbent[i]
+        weights = np.zeros((max(self.n_edges, 1), m, m))
+        _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights)
+        choice = np.zeros(n, dtype=np.int64)
+        _shortest_walk(weights, n_candidates, self.closed, choice)
+        headings = np.array([_mod2pi(candidates[i, choice[i]]) for i in range(n)])
+        step = TWO_PI / max(int(self.counts.max()), 4)
+        cost = _polish(self.points, headings, self.closed, step)
+        return cost, headings
+
+
+def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = True,
+              k_max: int = 1024, gap_tolerance: float = 1e-3,
+              time_limit: float | None = None) -> DTPSolution:
+    """
+    Find headings for visiting ``points`` in the order ``sequence`` (IRIS).
+
+    :param points: (n, 2) array-like of target positions in metres.
+    :param sequence: a permutation of range(n): the visiting order.
+    :param turning_radius: minimum turning radius in metres.
+    :param closed: True for a closed tour; False for the open DTP with free end headings.
+    :param k_max: the finest interval resolution (intervals per full circle).
+    :param gap_tolerance: stop once (cost - lower_bound) / cost is at most this;
+        0.0 refines until ``k_max``.
+    :param time_limit: wall-clock budget in seconds, or None.
+    :return: the best feasible headings found, with a lower bound.
+    :raises ValueError: on non-finite points, a sequence that is not a permutation of
+        range(n) or an invalid parameter.
+    """
+    t0 = time.perf_counter()
+    pts, seq, r = _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit)
+    deadline = None if time_limit is None else t0 + float(time_limit)
+    n = pts.shape[0]
+    closed = bool(closed)
+    if n == 1 or (n == 2 and not closed and np.all(pts[0] == pts[1])):
+        heading = 0.0
+        return _solution(seq, np.full(n, heading), 0.0, 0.0, closed, r, n, 1, 1, 0, t0, 'exact')
+    unit = np.ascontiguousarray(pts[seq] / r)
+    state = _IrisState(unit, closed)
+    lower = 0.0
+    best_cost = np.inf
+    best_headings = None
+    iterations = 0
+    resolution = min(4, int(k_max))
+    stop_reason = 'k_max'
+    while True:
+        out_of_time = False
+        while True:
+            lower = max(lower, state.lower_bound())
+            iterations += 1
+            if deadline is not None and time.perf_counter() >= deadline:
+                out_of_time = True
+                break
+            if state.split(resolution) == 0:
+                break
+        cost, headings = state.upper_bound(best_headings)
+        if cost < best_cost:
+            best_cost, best_headings = cost, headings
+        gap = _gap(best_cost, lower)
+        if out_of_time:
+            stop_reason = 'time_limit'
+            break
+        if gap <= gap_tolerance:
+            stop_reason = 'gap'
+            break
+        if resolution >= k_max:
+            stop_reason = 'k_max'
+            break
+        resolution = min(2 * resolution, int(k_max))
+    return _solution(seq, best_headings, best_cost * r, min(lower, best_cost) * r, closed, r,
+                     int(state.counts.sum()), int(state.counts.max()), resolution, iterations,
+                     t0, stop_reason)
+
+
+def _gap(cost, lower):
+    if cost <= 0.0:
+        return 0.0
+    return max(0.0, (cost - lower) / cost)
+
+
+def _solution(seq, headings, cost, lower, closed, r, intervals, max_intervals, resolution,
+              iterations, t0, stop_reason):
+    seq = np.array(seq, dtype=np.int64)
+    headings = np.array(headings, dtype=np.float64)
+    seq.flags.writeable = False
+    headings.flags.writeable = False
+    return DTPSolution(sequence=seq, headings=headings, cost=float(cost),
+                       lower_bound=float(lower), gap=_gap(cost, lower), closed=closed,
+                       turning_radius=r, intervals=intervals, max_intervals=max_intervals,
+                       resolution=resolution, iterations=iterations,
+                       elapsed=time.perf_counter() - t0, stop_reason=stop_reason)

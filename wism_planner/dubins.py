@@ -1,0 +1,457 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Shortest Dubins maneuvers between two configurations (x, y, heading).
+
+A configuration is (x, y, theta): position in metres and heading in radians,
+counter-clockwise from the x-axis.  The shortest forward path with a minimum
+turning radius is one of the six words LSL, LSR, RSL, RSR, RLR, LRL (Dubins, 1957),
+each solved in closed form.  Lengths are in metres.
+"""
+
+from dataclasses import dataclass
+import math
+import types
+
+import numba as nb
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+
+#: Word codes, in the order the kernels return them.
+WORDS = ('LSL', 'LSR', 'RSL', 'RSR', 'RLR', 'LRL')
+
+# Segment turning direction per word: +1 left, 0 straight, -1 right.
+_WORD_STEERING = np.array(
+    [[1, 0, 1], [1, 0, -1], [-1, 0, 1], [-1, 0, -1], [-1, 1, -1], [1, -1, 1]],
+    dtype=np.int64,
+)
+
+# A turn this close to a full circle is rounding noise of a turn of zero
+# (the goal lies on the turning circle): a shortest path never turns 2*pi.
+_LOOP_EPS = 1e-9
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _mod2pi(x):
+    y = x - TWO_PI * np.floor(x / TWO_PI)
+    return 0.0 if y > TWO_PI - _LOOP_EPS else y
+
+
+# Polynomial kernels for atan2 and sin/cos, accurate to a few ulp: libm's calls cost
+# 12-20 ns each and dominated the maneuver; these inline and overlap.  Least-squares
+# fits in 40-digit arithmetic on the reduced ranges (atan: |z| <= tan(pi/12); sin, cos:
+# |r| <= pi/4), weighted by relative error.
+_ATAN = (1.0, -0.3333333333332989, 0.19999999998717238, -0.14285714101467445,
+         0.11111097823847105, -0.09090368939725148, 0.07679332478434553,
+         -0.06482883399541574, 0.044378725678378673)
+_SIN = (1.0, -0.16666666666666666, 0.008333333333333321, -0.00019841269841253104,
+        2.755731921338889e-06, -2.505210473797059e-08, 1.6058347588872334e-10,
+        -7.577866317713777e-13)
+_COS = (1.0, -0.5, 0.04166666666666643, -0.0013888888888858955, 2.48015872828965e-05,
+        -2.755731286500346e-07, 2.0875555065189322e-09, -1.1352119523387582e-11)
+_TAN_PI_12 = 0.2679491924311227
+_SQRT3 = 1.7320508075688772
+# pi/2 split so that k * _PIO2_HI is exact for |k| < 2**20 (Cody-Waite reduction).
+_PIO2_HI = 1.57079632673412561417e+00
+_PIO2_LO = 6.07710050650619224932e-11
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _atan2(y, x):
+    # Written with selects only: on random headings every branch here would mispredict.
+    ax = abs(x)
+    ay = abs(y)
+    mx = max(ax, ay)
+    mn = min(ax, ay)
+    reduce = mn > mx * _TAN_PI_12
+    # atan(a) = pi/6 + atan((a*sqrt(3) - 1) / (a + sqrt(3))) on the upper range.
+    num = mn * _SQRT3 - mx if reduce else mn
+    den = mn + mx * _SQRT3 if reduce else mx
+    den = den if den > 0.0 else 1.0
+    z = num / den
+    u = z * z
+    u2 = u * u
+    u4 = u2 * u2
+    c = _ATAN
+    poly = ((c[0] + c[1] * u) + (c[2] + c[3] * u) * u2
+            + ((c[4] + c[5] * u) + (c[6] + c[7] * u) * u2) * u4 + c[8] * u4 * u4)
+    r = z * poly + (math.pi / 6.0 if reduce else 0.0)
+    r = 0.5 * math.pi - r if ay > ax else r
+    r = math.pi - r if x < 0.0 else r
+    return -r if y < 0.0 else r
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _acos(c):
+    # (1 - c)(1 + c) keeps precision near |c| = 1; clamped to the domain.
+    c = min(max(c, -1.0), 1.0)
+    return _atan2(math.sqrt((1.0 - c) * (1.0 + c)), c)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _sincos(x):
+    k = np.floor(x * (2.0 / math.pi) + 0.5)
+    r = (x - k * _PIO2_HI) - k * _PIO2_LO
+    u = r * r
+    u2 = u * u
+    u4 = u2 * u2
+    a = _SIN
+    b = _COS
+    s = r * ((a[0] + a[1] * u) + (a[2] + a[3] * u) * u2
+             + ((a[4] + a[5] * u) + (a[6] + a[7] * u) * u2) * u4)
+    c = ((b[0] + b[1] * u) + (b[2] + b[3] * u) * u2
+         + ((b[4] + b[5] * u) + (b[6] + b[7] * u) * u2) * u4)
+    quadrant = int(k) & 3
+    odd = (quadrant & 1) != 0
+    s1 = c if odd else s
+    c1 = -s if odd else c
+    flip = (quadrant & 2) != 0
+    return (-s1 if flip else s1), (-c1 if flip else c1)
+
+
+def _shortest_word_length(alpha, beta, d):
+    """
+    Length of the shortest word for unit radius, without branches.
+
+    Same inputs and result as ``_normalized_words(...)[0]``; every word is evaluated
+    and invalid ones count as infinite, which is faster than skipping them.
+    """
+    sa, ca = _sincos(alpha)
+    sb, cb = _sincos(beta)
+    cab = ca * cb + sa * sb
+    dd = d * d
+    th_lsl = _atan2(cb - ca, d + sa - sb)
+    th_rsr = _atan2(ca - cb, d - sa + sb)
+    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
+    lsl = _mod2pi(th_lsl - alpha) + math.sqrt(max(p2, 0.0)) + _mod2pi(beta - th_lsl)
+    best = lsl if p2 >= 0.0 else np.inf
+    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
+    rsr = _mod2pi(alpha - th_rsr) + math.sqrt(max(p2, 0.0)) + _mod2pi(th_rsr - beta)
+    best = rsr if (p2 >= 0.0 and rsr < best) else best
+    p2 = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
+    p = math.sqrt(max(p2, 0.0))
+    th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, p)
+    lsr = _mod2pi(th - alpha) + p + _mod2pi(th - beta)
+    best = lsr if (p2 >= 0.0 and lsr < best) else best
+    p2 = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
+    p = math.sqrt(max(p2, 0.0))
+    th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, p)
+    rsl = _mod2pi(alpha - th) + p + _mod2pi(beta - th)
+    best = rsl if (p2 >= 0.0 and rsl < best) else best
+    # CCC words (valid for d < 4 only); the middle arc is 2*pi - acos(c), longer than pi.
+    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    p = _mod2pi(TWO_PI - _acos(c))
+    t = _mod2pi(alpha - th_rsr + 0.5 * p)
+    rlr = t + p + _mod2pi(alpha - beta - t + p)
+    best = rlr if (abs(c) <= 1.0 and rlr < best) else best
+    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    p = _mod2pi(TWO_PI - _acos(c))
+    t = _mod2pi(-alpha + th_lsl + 0.5 * p)
+    lrl = t + p + _mod2pi(beta - alpha - t + p)
+    return lrl if (abs(c) <= 1.0 and lrl < best) else best
+
+
+_normalized_length = nb.njit(cache=True, nogil=True, error_model='numpy')(_shortest_word_length)
+
+
+def _inlined(func, helpers):
+    """
+    Compile ``func`` for numba-level inlining, with ``helpers`` inlined into it too.
+
+    LLVM vectorises a loop over contiguous arrays only when no call is left in its
+    body, but inlining at numba level costs seconds of compile time per copy, so only
+    the batch kernel uses this variant; everything else calls the plain kernels.
+    """
+    # Not cached: these are only ever inlined (the caller's cache holds the result), and
+    # their cache entries would collide with the plain kernels of the same name.
+    names = {}
+    for name in helpers:
+        helper = globals()[name]
+        names[name] = nb.njit(nogil=True, error_model='numpy', inline='always')(helper.py_func)
+    rebound = types.FunctionType(func.__code__, {**func.__globals__, **names}, func.__name__)
+    return nb.njit(nogil=True, error_model='numpy', inline='always')(rebound)
+
+
+_normalized_length_inline = _inlined(_shortest_word_length,
+                                     ('_mod2pi', '_atan2', '_sincos', '_acos'))
+_atan2_inline = nb.njit(nogil=True, error_model='numpy', inline='always')(_atan2.py_func)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _normalized_words(alpha, beta, d):
+    """
+    Shortest word for unit radius.
+
+    ``alpha`` and ``beta`` are the start and end headings relative to the chord,
+    ``d`` the chord length divided by the radius.  Returns (length, word, t, p, q)
+    with the three segment lengths in units of the radius.  Words whose straight or
+    middle segment alone exceeds the best length so far are skipped.
+    """
+    sa, ca = _sincos(alpha)
+    sb, cb = _sincos(beta)
+    cab = ca * cb + sa * sb  # cos(alpha - beta)
+    dd = d * d
+    best = np.inf
+    word = -1
+    bt = 0.0
+    bp = 0.0
+    bq = 0.0
+
+    # Shared directions: LRL reuses -th_lsl and RLR reuses th_rsr.
+    th_lsl = _atan2(cb - ca, d + sa - sb)
+    th_rsr = _atan2(ca - cb, d - sa + sb)
+    # LSL
+    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
+    if p2 >= 0.0:
+        t = _mod2pi(th_lsl - alpha)
+        p = math.sqrt(p2)
+        q = _mod2pi(beta - th_lsl)
+        if t + p + q < best:
+            best, word, bt, bp, bq = t + p + q, 0, t, p, q
+    # RSR
+    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
+    if p2 >= 0.0:
+        t = _mod2pi(alpha - th_rsr)
+        p = math.sqrt(p2)
+        q = _mod2pi(th_rsr - beta)
+        if t + p + q < best:
+            best, word, bt, bp, bq = t + p + q, 3, t, p, q
+    # LSR
+    p2 = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
+    if p2 >= 0.0 and p2 < best * best:
+        p = math.sqrt(p2)
+        th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, p)
+        t = _mod2pi(th - alpha)
+        q = _mod2pi(th - beta)
+        if t + p + q < best:
+            best, word, bt, bp, bq = t + p + q, 1, t, p, q
+    # RSL
+    p2 = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
+    if p2 >= 0.0 and p2 < best * best:
+        p = math.sqrt(p2)
+        th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, p)
+        t = _mod2pi(alpha - th)
+        q = _mod2pi(beta - th)
+        if t + p + q < best:
+            best, word, bt, bp, bq = t + p + q, 2, t, p, q
+    # The CCC words exist only for d < 4; the middle arc is 2*pi - acos(.), longer than pi.
+    if d < 4.0 and best > math.pi:
+        # RLR
+        c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+        if abs(c) <= 1.0:
+            p = _mod2pi(TWO_PI - math.acos(c))
+            if p < best:
+                t = _mod2pi(alpha - th_rsr + 0.5 * p)
+                q = _mod2pi(alpha - beta - t + p)
+                if t + p + q < best:
+                    best, word, bt, bp, bq = t + p + q, 4, t, p, q
+        # LRL
+        c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+        if abs(c) <= 1.0:
+            p = _mod2pi(TWO_PI - math.acos(c))
+            if p < best:
+                t = _mod2pi(-alpha + th_lsl + 0.5 * p)
+                q = _mod2pi(beta - alpha - t + p)
+                if t + p + q < best:
+                    best, word, bt, bp, bq = t + p + q, 5, t, p, q
+    return best, word, bt, bp, bq
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _relative(x1, y1, theta1, x2, y2, theta2, turning_radius):
+    """Return (alpha, beta, d): headings relative to the chord and chord length / radius."""
+    dx = x2 - x1
+    dy = y2 - y1
+    d = math.sqrt(dx * dx + dy * dy) / turning_radius
+    phi = _atan2(dy, dx)
+    return _mod2pi(theta1 - phi), _mod2pi(theta2 - phi), d
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def dubins_length_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
+    """Length of the shortest Dubins maneuver (scalar kernel for other kernels)."""
+    alpha, beta, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
+    return _normalized_length(alpha, beta, d) * turning_radius
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def dubins_word_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
+    """Return (length, word, t, p, q) of the shortest maneuver; segment lengths in metres."""
+    alpha, beta, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
+    length, word, t, p, q = _normalized_words(alpha, beta, d)
+    r = turning_radius
+    return length * r, word, t * r, p * r, q * r
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def dubins_lengths_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius, out):
+    """
+    Fill ``out[i]`` with the length between configurations given as 1-D arrays.
+
+    Contiguous 1-D inputs let LLVM vectorise the branch-free word evaluation
+    (about 6x faster than the same loop over rows of an (N, 3) array).
+    """
+    for i in range(out.shape[0]):
+        dx = x2[i] - x1[i]
+        dy = y2[i] - y1[i]
+        phi = _atan2_inline(dy, dx)
+        d = math.sqrt(dx * dx + dy * dy) / turning_radius
+        out[i] = _normalized_length_inline(theta1[i] - phi, theta2[i] - phi, d) * turning_radius
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _advance(x, y, theta, steering, s, turning_radius):
+    """Pose after driving ``s`` metres from (x, y, theta) with the given steering."""
+    if steering == 0:
+        return x + s * math.cos(theta), y + s * math.sin(theta), theta
+    r = turning_radius
+    dtheta = steering * s / r
+    theta2 = theta + dtheta
+    # Left turn: centre at (x - r sin, y + r cos); right turn mirrored (steering = -1).
+    x2 = x + steering * r * (math.sin(theta2) - math.sin(theta))
+    y2 = y - steering * r * (math.cos(theta2) - math.cos(theta))
+    return x2, y2, theta2
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _sample_maneuver(x1, y1, theta1, x2, y2, theta2, turning_radius, step, steering):
+    length, word, t, p, q = dubins_word_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius)
+    segments = (t, p, q)
+    n_inner = int(math.ceil(length / step - 1e-9)) if length > 0.0 else 0
+    n_samples = max(n_inner, 1) + 1
+    out = np.empty((n_samples, 3))
+    # Poses at the start of each segment.
+    sx = np.empty(3)
+    sy = np.empty(3)
+    sth = np.empty(3)
+    x, y, th = x1, y1, theta1
+    for k in range(3):
+        sx[k] = x
+        sy[k] = y
+        sth[k] = th
+        x, y, th = _advance(x, y, th, steering[word, k], segments[k], turning_radius)
+    for i in range(n_samples - 1):
+        s = i * step
+        k = 0
+        while k < 2 and s > segments[k]:
+            s -= segments[k]
+            k += 1
+        px, py, pth = _advance(sx[k], sy[k], sth[k], steering[word, k], s, turning_radius)
+        out[i, 0] = px
+        out[i, 1] = py
+        out[i, 2] = pth - TWO_PI * np.floor((pth + math.pi) / TWO_PI)
+    out[0, 0] = x1
+    out[0, 1] = y1
+    out[0, 2] = theta1
+    out[n_samples - 1, 0] = x2
+    out[n_samples - 1, 1] = y2
+    out[n_samples - 1, 2] = theta2
+    return out
+
+
+def _as_configurations(array, name):
+    arr = np.asarray(array, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f'{name} must have shape (N, 3) of (x, y, theta); got {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
+        raise ValueError(f'{name} must be finite; row {bad} is {arr[bad].tolist()}')
+    return np.ascontiguousarray(arr)
+
+
+def _as_configuration(config, name):
+    return _as_configurations(np.reshape(np.asarray(config, dtype=np.float64), (1, -1)), name)[0]
+
+
+def check_turning_radius(turning_radius) -> float:
+    """Return ``turning_radius`` as a float; ValueError unless positive and finite."""
+    try:
+        r = float(turning_radius)
+    except (TypeError, ValueError):
+        r = math.nan
+    if not (math.isfinite(r) and r > 0.0):
+        raise ValueError(f'turning_radius must be a positive finite number; '
+                         f'got {turning_radius!r}')
+    return r
+
+
+@dataclass(frozen=True)
+class DubinsManeuver:
+    """The shortest maneuver: its word (e.g. 'LSR') and segment lengths in metres."""
+
+    word: str
+    segments: tuple
+    length: float
+
+
+def dubins_length(start, end, turning_radius: float = 1.0) -> float:
+    """
+    Return the length (m) of the shortest Dubins maneuver from ``start`` to ``end``.
+
+    :param start: configuration (x, y, theta), metres and radians.
+    :param end: configuration (x, y, theta).
+    :param turning_radius: minimum turning radius in metres.
+    :raises ValueError: on a non-finite configuration or radius.
+    """
+    a = _as_configuration(start, 'start')
+    b = _as_configuration(end, 'end')
+    r = check_turning_radius(turning_radius)
+    return float(dubins_length_kernel(a[0], a[1], a[2], b[0], b[1], b[2], r))
+
+
+def dubins_lengths(starts, ends, turning_radius: float = 1.0) -> np.ndarray:
+    """
+    Return the shortest maneuver lengths (m) between matching rows of two (N, 3) arrays.
+
+    :raises ValueError: on mismatched shapes or non-finite values.
+    """
+    a = _as_configurations(starts, 'starts')
+    b = _as_configurations(ends, 'ends')
+    if a.shape != b.shape:
+        raise ValueError(f'starts and ends must have the same shape; got {a.shape} and {b.shape}')
+    r = check_turning_radius(turning_radius)
+    out = np.empty(a.shape[0])
+    columns = [np.ascontiguousarray(c) for c in (*a.T, *b.T)]
+    dubins_lengths_kernel(*columns, r, out)
+    return out
+
+
+def dubins_maneuver(start, end, turning_radius: float = 1.0) -> DubinsManeuver:
+    """Return the word and segment lengths (m) of the shortest maneuver."""
+    a = _as_configuration(start, 'start')
+    b = _as_configuration(end, 'end')
+    r = check_turning_radius(turning_radius)
+    length, word, t, p, q = dubins_word_kernel(a[0], a[1], a[2], b[0], b[1], b[2], r)
+    return DubinsManeuver(WORDS[word], (float(t), float(p), float(q)), float(length))
+
+
+def sample_maneuver(start, end, turning_radius: float, step: float) -> np.ndarray:
+    """
+    Return poses (x, y, theta) every ``step`` metres along the shortest maneuver.
+
+    The first row is ``start`` and the last row is ``end``, exactly as given; the
+    rows between are ``step`` metres apart along the path (the last gap is shorter)
+    with headings wrapped to [-pi, pi).
+
+    :raises ValueError: on non-finite input or a non-positive step.
+    """
+    a = _as_configuration(start, 'start')
+    b = _as_configuration(end, 'end')
+    r = check_turning_radius(turning_radius)
+    step = float(step)
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f'step must be a positive finite number; got {step!r}')
+    return _sample_maneuver(a[0], a[1], a[2], b[0], b[1], b[2], r, step, _WORD_STEERING)
