@@ -129,6 +129,10 @@ def _shortest_word_length(alpha, beta, d):
     Same inputs and result as ``_normalized_words(...)[0]``; every word is evaluated
     and invalid ones count as infinite, which is faster than skipping them.
     """
+    # With coincident points the chord direction is arbitrary: measure from the start
+    # heading, or the atan2(0, 0) direction below creates a phantom loop.
+    beta = beta - alpha if d <= 0.0 else beta
+    alpha = 0.0 if d <= 0.0 else alpha
     sa, ca = _sincos(alpha)
     sb, cb = _sincos(beta)
     cab = ca * cb + sa * sb
@@ -200,6 +204,10 @@ def _normalized_words(alpha, beta, d):
     with the three segment lengths in units of the radius.  Words whose straight or
     middle segment alone exceeds the best length so far are skipped.
     """
+    # With coincident points the chord direction is arbitrary: measure from the start
+    # heading, or the atan2(0, 0) direction below creates a phantom loop.
+    beta = beta - alpha if d <= 0.0 else beta
+    alpha = 0.0 if d <= 0.0 else alpha
     sa, ca = _sincos(alpha)
     sb, cb = _sincos(beta)
     cab = ca * cb + sa * sb  # cos(alpha - beta)

@@ -1,0 +1,175 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wism_planner.dtp import solve_dtp
+from wism_planner.dubins import dubins_length, dubins_lengths
+
+GDIP_N10 = Path(__file__).resolve().parents[1] / 'test' / 'data' / 'gdip-n10.txt'
+
+
+def leg_lengths(points, sequence, headings, turning_radius, closed):
+    ordered = np.asarray(points)[sequence]
+    n = len(ordered)
+    legs = range(n) if closed else range(n - 1)
+    return [dubins_length((*ordered[i], headings[i]),
+                          (*ordered[(i + 1) % n], headings[(i + 1) % n]), turning_radius)
+            for i in legs]
+
+
+def dense_optimum(points, sequence, turning_radius, k):
+    """Exact closed-tour optimum over k uniform headings per location (numpy DP)."""
+    ordered = np.asarray(points, dtype=float)[sequence]
+    n = len(ordered)
+    headings = np.arange(k) * (2 * math.pi / k)
+    h1, h2 = (g.ravel() for g in np.meshgrid(headings, headings, indexing='ij'))
+    weights = []
+    for i in range(n):
+        a, b = ordered[i], ordered[(i + 1) % n]
+        starts = np.column_stack([np.full(k * k, a[0]), np.full(k * k, a[1]), h1])
+        ends = np.column_stack([np.full(k * k, b[0]), np.full(k * k, b[1]), h2])
+        weights.append(dubins_lengths(starts, ends, turning_radius).reshape(k, k))
+    # cost[s, j]: best walk from heading s at location 0 to heading j at the current one.
+    cost = weights[0].copy()
+    for w in weights[1:-1]:
+        cost = np.min(cost[:, :, None] + w[None, :, :], axis=1)
+    return float(np.min(cost[:, :, None] + weights[-1][None, :, :], axis=1).diagonal().min())
+
+
+def instance(n, seed, density=1.0):
+    side = math.sqrt(n / density)
+    return np.random.default_rng(seed).uniform(-side / 2, side / 2, (n, 2))
+
+
+@pytest.mark.parametrize('n, seed', [(4, 0), (6, 1), (9, 2), (12, 3)])
+def test_iris_brackets_dense_sampling(n, seed):
+    """IRIS at k_max=1024: cost <= dense DP optimum at k=64 and lower bound <= it at k=360."""
+    points = instance(n, seed)
+    sequence = np.random.default_rng(seed).permutation(n)
+    solution = solve_dtp(points, sequence, k_max=1024, gap_tolerance=0.0)
+    assert solution.lower_bound <= solution.cost
+    assert solution.cost <= dense_optimum(points, sequence, 1.0, 64) + 1e-9
+    k360 = dense_optimum(points, sequence, 1.0, 360)
+    assert solution.lower_bound <= k360 + 1e-9
+    assert solution.cost <= k360 * 1.002
+
+
+@pytest.mark.parametrize('turning_radius, closed', [(1.0, True), (0.4, False), (2.5, True)])
+def test_headings_reproduce_the_cost(turning_radius, closed):
+    """Re-evaluating the returned headings with dubins_length gives the reported cost."""
+    points = instance(15, 5, density=2.0)
+    sequence = np.random.default_rng(9).permutation(15)
+    solution = solve_dtp(points, sequence, turning_radius=turning_radius, closed=closed)
+    legs = leg_lengths(points, sequence, solution.headings, turning_radius, closed)
+    assert sum(legs) == pytest.approx(solution.cost, rel=1e-9)
+    assert np.array_equal(solution.sequence, sequence)
+    assert len(solution.headings) == 15
+    assert np.all((0 <= solution.headings) & (solution.headings < 2 * math.pi))
+
+
+def test_lower_bound_grows_with_the_cap():
+    """The lower bound never decreases as k_max grows, and never exceeds the cost."""
+    points = np.loadtxt(GDIP_N10)[:, 1:]
+    sequence = np.arange(10)
+    bounds = []
+    for k_max in (1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024):
+        solution = solve_dtp(points, sequence, k_max=k_max, gap_tolerance=0.0)
+        assert solution.lower_bound <= solution.cost
+        assert solution.resolution == k_max
+        bounds.append(solution.lower_bound)
+    assert all(b2 >= b1 - 1e-12 for b1, b2 in zip(bounds, bounds[1:]))
+    # The regression instance closes to a small gap with few intervals per location.
+    assert solution.gap <= 2e-3
+    assert solution.max_intervals <= 64
+
+
+def test_open_and_closed_are_consistent():
+    """The open DTP's lower bound is below the open part of the closed tour, and its cost."""
+    points = instance(10, 11)
+    sequence = np.arange(10)
+    closed = solve_dtp(points, sequence, gap_tolerance=0.0, k_max=256)
+    opened = solve_dtp(points, sequence, closed=False, gap_tolerance=0.0, k_max=256)
+    closed_legs = leg_lengths(points, sequence, closed.headings, 1.0, True)
+    assert opened.lower_bound <= sum(closed_legs[:-1]) + 1e-9
+    assert opened.lower_bound <= opened.cost
+    assert opened.cost <= sum(closed_legs[:-1]) * 1.01
+    assert opened.cost < closed.cost
+    assert not opened.closed and closed.closed
+
+
+def test_gap_tolerance_and_time_limit_stop_early():
+    """A loose tolerance stops on the gap; a tiny time limit still returns a feasible tour."""
+    points = instance(60, 4)
+    sequence = np.arange(60)
+    loose = solve_dtp(points, sequence, gap_tolerance=0.05)
+    assert loose.stop_reason == 'gap' and loose.gap <= 0.05
+    hurried = solve_dtp(points, sequence, gap_tolerance=0.0, time_limit=1e-6)
+    assert hurried.stop_reason == 'time_limit'
+    assert hurried.lower_bound <= hurried.cost < math.inf
+    legs = leg_lengths(points, sequence, hurried.headings, 1.0, True)
+    assert sum(legs) == pytest.approx(hurried.cost, rel=1e-9)
+
+
+def test_radius_scaling():
+    """Scaling points and turning radius together scales cost and bound, headings unchanged."""
+    points = instance(8, 6)
+    base = solve_dtp(points, np.arange(8), gap_tolerance=0.0, k_max=64)
+    scaled = solve_dtp(points * 3.0, np.arange(8), turning_radius=3.0, gap_tolerance=0.0,
+                       k_max=64)
+    assert scaled.cost == pytest.approx(3 * base.cost, rel=1e-9)
+    assert scaled.lower_bound == pytest.approx(3 * base.lower_bound, rel=1e-9)
+
+
+def test_degenerate_instances():
+    """One point costs 0; two points, coincident and collinear points give valid tours."""
+    one = solve_dtp([[2.0, 3.0]], [0])
+    assert one.cost == 0.0 and one.lower_bound == 0.0 and len(one.headings) == 1
+    two = solve_dtp([[0.0, 0.0], [5.0, 0.0]], [1, 0])
+    assert 10.0 <= two.lower_bound <= two.cost
+    assert two.cost == pytest.approx(sum(leg_lengths([[0, 0], [5, 0]], [1, 0], two.headings, 1.0,
+                                                     True)))
+    same = solve_dtp([[1.0, 1.0]] * 4, np.arange(4))
+    assert same.cost == pytest.approx(0.0, abs=1e-9)
+    line = np.column_stack([np.arange(6.0) * 3, np.zeros(6)])
+    collinear = solve_dtp(line, np.arange(6), gap_tolerance=0.0, k_max=256)
+    assert 30.0 <= collinear.lower_bound <= collinear.cost
+    opened = solve_dtp(line, np.arange(6), closed=False)
+    assert opened.cost == pytest.approx(15.0, abs=1e-6)
+    repeated = solve_dtp([[0.0, 0.0], [4.0, 1.0], [4.0, 1.0], [0.0, 3.0]], np.arange(4))
+    assert repeated.lower_bound <= repeated.cost < math.inf
+
+
+@pytest.mark.parametrize('points, sequence, kwargs, message', [
+    ([[0, 0], [1, math.nan]], [0, 1], {}, 'point 1'),
+    ([[0, 0], [1, math.inf]], [0, 1], {}, 'point 1'),
+    (np.zeros((0, 2)), [], {}, 'empty'),
+    ([[0, 0, 0]], [0], {}, 'shape'),
+    ([[0, 0], [1, 1]], [0, 0], {}, 'permutation'),
+    ([[0, 0], [1, 1]], [0, 1, 2], {}, 'each of the 2'),
+    ([[0, 0], [1, 1]], [0.5, 1], {}, 'integer'),
+    ([[0, 0], [1, 1]], [0, 1], {'turning_radius': -1}, 'turning_radius'),
+    ([[0, 0], [1, 1]], [0, 1], {'k_max': 0}, 'k_max'),
+    ([[0, 0], [1, 1]], [0, 1], {'gap_tolerance': -0.1}, 'gap_tolerance'),
+    ([[0, 0], [1, 1]], [0, 1], {'time_limit': 0.0}, 'time_limit'),
+])
+def test_bad_input_raises(points, sequence, kwargs, message):
+    """Bad points, sequences and parameters raise ValueError saying what is wrong."""
+    with pytest.raises(ValueError, match=message):
+        solve_dtp(points, sequence, **kwargs)

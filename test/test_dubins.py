@@ -1,0 +1,194 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import math
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import numpy as np
+from ompl import base as ob
+import pytest
+
+from wism_planner.dubins import (dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver,
+                                 WORDS)
+
+
+def ompl_lengths(starts, ends, turning_radius):
+    space = ob.DubinsStateSpace(turning_radius)
+    a = space.allocState()
+    b = space.allocState()
+    out = np.empty(len(starts))
+    for i, (s, e) in enumerate(zip(starts, ends)):
+        a.setX(s[0])
+        a.setY(s[1])
+        a.setYaw(s[2])
+        b.setX(e[0])
+        b.setY(e[1])
+        b.setYaw(e[2])
+        out[i] = space.distance(a, b)
+    return out
+
+
+@pytest.mark.parametrize('turning_radius', [0.25, 1.0, 3.7])
+def test_batch_matches_ompl(turning_radius):
+    """The batch kernel agrees with OMPL's DubinsStateSpace on 40k random pairs per radius."""
+    rng = np.random.default_rng(int(turning_radius * 100))
+    n = 40_000
+    spread = rng.choice([0.5, 3.0, 20.0], size=(n, 1)) * turning_radius
+    starts = np.column_stack([rng.normal(size=(n, 2)) * spread, rng.uniform(-10, 10, n)])
+    ends = np.column_stack([rng.normal(size=(n, 2)) * spread, rng.uniform(-10, 10, n)])
+    ours = dubins_lengths(starts, ends, turning_radius)
+    ref = ompl_lengths(starts, ends, turning_radius)
+    scale = np.maximum(ref, turning_radius)
+    assert np.max(np.abs(ours - ref) / scale) <= 1e-9
+
+
+EDGE_CASES = [
+    ((0.0, 0.0, math.pi / 2), (1.0, 0.0, -math.pi / 2), 1.0),  # LRL is the shortest
+    ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0),  # identical configurations
+    ((1.0, 2.0, 3.0), (1.0, 2.0, 3.0), 1.0),  # identical, heading not along the x-axis
+    ((1.0, 2.0, 3.0), (1.0, 2.0, 3.0 - 4 * math.pi), 1.0),  # identical up to whole turns
+    ((0.0, 0.0, 0.0), (0.0, 0.0, math.pi), 1.0),  # coincident points, opposite headings
+    ((0.0, 0.0, 0.0), (0.0, 0.0, 1e-3), 1.0),  # coincident points, small heading change
+    ((0.0, 0.0, 0.0), (1.0, 1.0, math.pi / 2), 1.0),  # goal on the left turning circle
+    ((0.0, 0.0, 0.0), (1.0, -1.0, -math.pi / 2), 1.0),  # goal on the right turning circle
+    ((0.0, 0.0, 0.0), (2.0, 0.0, math.pi), 1.0),  # half circle
+    ((0.0, 0.0, 0.0), (1e-12, 0.0, 0.0), 1.0),  # tiny distance
+    ((0.0, 0.0, 0.3), (1e6, -2e6, 2.0), 1.0),  # huge distance
+    ((0.0, 0.0, 0.3), (1.0, 2.0, -2.0), 25.0),  # large radius
+    ((5.0, -3.0, 0.3), (5.1, -2.9, 0.2), 1e-3),  # small radius
+    ((0.0, 0.0, 0.0), (4.0, 0.0, 0.0), 1.0),  # straight along the heading
+    ((0.0, 0.0, 0.0), (-4.0, 0.0, 0.0), 1.0),  # straight behind
+]
+
+
+@pytest.mark.parametrize('start, end, turning_radius', EDGE_CASES)
+def test_edge_cases_match_ompl(start, end, turning_radius):
+    """Listed edge cases (coincident points, goal on the circle, CCC, scales) match OMPL."""
+    ref = ompl_lengths([start], [end], turning_radius)[0]
+    ours = dubins_length(start, end, turning_radius)
+    assert ours == pytest.approx(ref, rel=1e-9, abs=1e-9 * turning_radius)
+    assert dubins_lengths([start], [end], turning_radius)[0] == pytest.approx(ours, abs=1e-12)
+
+
+def test_tiny_heading_change_is_a_loop():
+    """Turning by 1e-7 on the spot needs a full loop (OMPL rounds it to 0 below 5e-7)."""
+    assert dubins_length((0, 0, 0), (0, 0, 1e-7), 2.0) == pytest.approx(4 * math.pi, abs=1e-5)
+
+
+def test_lrl_word():
+    """(0,0,pi/2) -> (1,0,-pi/2) at unit radius is an LRL maneuver with a middle arc > pi."""
+    m = dubins_maneuver((0, 0, math.pi / 2), (1, 0, -math.pi / 2))
+    assert m.word == 'LRL'
+    assert m.segments[1] > math.pi
+    assert sum(m.segments) == pytest.approx(m.length, abs=1e-12)
+
+
+def test_heading_wrapping():
+    """Headings that differ by whole turns give the same length."""
+    a = dubins_length((0, 0, 0.4), (2, 1, -1.0))
+    b = dubins_length((0, 0, 0.4 + 6 * math.pi), (2, 1, -1.0 - 4 * math.pi))
+    assert a == pytest.approx(b, abs=1e-12)
+
+
+def test_maneuver_matches_length():
+    """dubins_maneuver's segments add up to dubins_length on random pairs."""
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        s = (*rng.normal(size=2) * 2, rng.uniform(-4, 4))
+        e = (*rng.normal(size=2) * 2, rng.uniform(-4, 4))
+        m = dubins_maneuver(s, e, 0.7)
+        assert m.word in WORDS
+        assert sum(m.segments) == pytest.approx(m.length, abs=1e-9)
+        assert m.length == pytest.approx(dubins_length(s, e, 0.7), abs=1e-9)
+
+
+coord = st.floats(-20, 20, allow_nan=False)
+angle = st.floats(-10, 10, allow_nan=False)
+radius = st.floats(0.05, 5.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(coord, coord, angle, coord, coord, angle, radius, coord, coord, angle)
+def test_invariances(x1, y1, t1, x2, y2, t2, r, tx, ty, rot):
+    """Length is invariant to rigid motions, mirroring and reversal, and lies in its bounds."""
+    base = dubins_length((x1, y1, t1), (x2, y2, t2), r)
+    c, s = math.cos(rot), math.sin(rot)
+
+    def move(x, y, t):
+        return (c * x - s * y + tx, s * x + c * y + ty, t + rot)
+
+    tol = 1e-7 * max(1.0, base)
+    assert dubins_length(move(x1, y1, t1), move(x2, y2, t2), r) == pytest.approx(base, abs=tol)
+    assert dubins_length((x1, -y1, -t1), (x2, -y2, -t2), r) == pytest.approx(base, abs=tol)
+    reverse = dubins_length((x2, y2, t2 + math.pi), (x1, y1, t1 + math.pi), r)
+    assert reverse == pytest.approx(base, abs=tol)
+    euclid = math.hypot(x2 - x1, y2 - y1)
+    assert euclid - 1e-9 <= base <= euclid + 4 * math.pi * r + 1e-9
+
+
+@settings(max_examples=200, deadline=None)
+@given(coord, coord, angle, coord, coord, angle, radius, st.floats(0.01, 2.0))
+def test_samples_follow_the_maneuver(x1, y1, t1, x2, y2, t2, r, step):
+    """
+    Samples follow the maneuver.
+
+    They start and end exactly at the configurations, lie `step` apart along a
+    continuous curve of the reported length, and their headings match the motion.
+    """
+    length = dubins_length((x1, y1, t1), (x2, y2, t2), r)
+    poses = sample_maneuver((x1, y1, t1), (x2, y2, t2), r, step)
+    assert tuple(poses[0]) == (x1, y1, t1)
+    assert tuple(poses[-1]) == (x2, y2, t2)
+    assert len(poses) == max(math.ceil(length / step - 1e-9), 1) + 1
+    chords = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    # A chord never exceeds its arc (step); the polyline approaches the length.
+    assert np.all(chords <= step + 1e-9)
+    assert chords.sum() <= length + 1e-9
+    assert chords.sum() >= length - len(chords) * step * (step / r) ** 2 / 12 - 1e-9
+    # Each chord's direction lies between the headings at its two ends (a turn of at most
+    # step / r between samples): it is within step / r of the first heading.
+    moving = chords > 1e-9
+    direction = np.arctan2(*np.diff(poses[:, 1::-1], axis=0).T[::1])
+    deviation = np.angle(np.exp(1j * (direction - poses[:-1, 2])))
+    assert np.all(np.abs(deviation[moving]) <= step / r + 1e-6)
+
+
+def test_samples_of_zero_length():
+    """Identical configurations give the two end poses."""
+    poses = sample_maneuver((1, 2, 3), (1, 2, 3), 1.0, 0.1)
+    np.testing.assert_array_equal(poses, [[1, 2, 3], [1, 2, 3]])
+
+
+@pytest.mark.parametrize('bad', [
+    {'start': (0, math.nan, 0)}, {'end': (0, 0, math.inf)}, {'turning_radius': 0.0},
+    {'turning_radius': -1.0}, {'turning_radius': math.nan}, {'start': (0, 0)},
+])
+def test_bad_input_raises(bad):
+    """Non-finite configurations, bad radii and wrong shapes raise ValueError."""
+    args = {'start': (0, 0, 0), 'end': (1, 1, 1), 'turning_radius': 1.0}
+    args.update(bad)
+    with pytest.raises(ValueError):
+        dubins_length(**args)
+
+
+def test_bad_batch_and_step_raise():
+    """Mismatched batches and non-positive steps raise ValueError with the reason."""
+    with pytest.raises(ValueError, match='same shape'):
+        dubins_lengths(np.zeros((3, 3)), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match='row 1'):
+        dubins_lengths(np.zeros((3, 3)), [[0, 0, 0], [np.nan, 0, 0], [0, 0, 0]])
+    with pytest.raises(ValueError, match='step'):
+        sample_maneuver((0, 0, 0), (1, 1, 1), 1.0, 0.0)
