@@ -1,0 +1,144 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import itertools
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from wism_planner.cli import dtp_main
+from wism_planner.dubins import dubins_length
+from wism_planner.etsp import etsp_sequence
+from wism_planner.instances import random_instance, read_targets, TargetFileError
+
+
+def write(tmp_path, text, name='targets.txt'):
+    path = tmp_path / name
+    path.write_text(text, encoding='utf-8')
+    return path
+
+
+@pytest.mark.parametrize('text', [
+    '0 0\n3 1.5\n-2 4\n',
+    '1 0 0\n2 3 1.5\n3 -2 4\n',
+    'x,y\n0,0\n3,1.5\n-2,4\n',
+    '# a comment\nid x y\n1, 0, 0  # first\n\n2; 3; 1.5\n3\t-2\t4\n',
+])
+def test_read_targets_formats(tmp_path, text):
+    """Rows 'x y' or 'id x y', any separator, comments and a header all read the same."""
+    points = read_targets(write(tmp_path, text))
+    np.testing.assert_array_equal(points, [[0, 0], [3, 1.5], [-2, 4]])
+
+
+@pytest.mark.parametrize('text, message', [
+    ('0 0\n1 x\n', ':2: not a number'),
+    ('0 0\n1 2 3 4\n', ':2: expected'),
+    ('0 0\n1 2 3\n', ':2: 3 values'),
+    ('0 0\n1 nan\n', ':2: coordinates must be finite'),
+    ('# nothing\n', 'no targets'),
+])
+def test_read_targets_errors_name_the_line(tmp_path, text, message):
+    """Malformed files raise TargetFileError naming the line."""
+    with pytest.raises(TargetFileError, match=message):
+        read_targets(write(tmp_path, text))
+
+
+def test_random_instance_is_the_papers_square():
+    """The points fill [-b/2, b/2]^2 with b = sqrt(n/d) and are reproducible from the seed."""
+    points = random_instance(400, 4.0, seed=3)
+    assert points.shape == (400, 2)
+    assert np.all(np.abs(points) <= 5.0)
+    assert np.ptp(points[:, 0]) > 9.0
+    np.testing.assert_array_equal(points, random_instance(400, 4.0, seed=3))
+    with pytest.raises(ValueError):
+        random_instance(0)
+    with pytest.raises(ValueError):
+        random_instance(5, density=-1.0)
+
+
+def test_etsp_sequence_is_optimal_on_small_instances():
+    """The LKH tour is a permutation starting at 0 and optimal for 8 points (brute force)."""
+    points = random_instance(8, 1.0, seed=5)
+    sequence = etsp_sequence(points)
+    assert sequence[0] == 0 and sorted(sequence) == list(range(8))
+
+    def length(order):
+        ordered = points[list(order)]
+        return np.hypot(*(np.roll(ordered, -1, axis=0) - ordered).T).sum()
+
+    best = min(length((0, *p)) for p in itertools.permutations(range(1, 8)))
+    assert length(sequence) == pytest.approx(best, rel=1e-9)
+
+
+def test_cli_solves_and_writes_outputs(tmp_path, capsys):
+    """wism-dtp prints a summary and writes a JSON record and a PNG picture."""
+    targets = write(tmp_path, '0 0\n4 1\n2 5\n-1 3\n6 4\n')
+    out_json = tmp_path / 'tour.json'
+    out_png = tmp_path / 'tour.png'
+    code = dtp_main(['--targets', str(targets), '--turning-radius', '0.8', '--json',
+                     str(out_json), '--plot', str(out_png)])
+    assert code == 0
+    line = capsys.readouterr().out
+    assert 'cost' in line and 'lower bound' in line and 'gap' in line
+    record = json.loads(out_json.read_text())
+    assert record['turning_radius'] == 0.8
+    assert sorted(record['sequence']) == list(range(5))
+    points = np.array(record['targets'])
+    seq, heads = record['sequence'], record['headings']
+    legs = [dubins_length((*points[seq[i]], heads[i]), (*points[seq[(i + 1) % 5]],
+                          heads[(i + 1) % 5]), 0.8) for i in range(5)]
+    assert sum(legs) == pytest.approx(record['cost'], rel=1e-9)
+    assert record['lower_bound'] <= record['cost']
+    assert out_png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_cli_random_instance_in_file_order(capsys):
+    """--random with --sequence file solves the targets in generation order."""
+    assert dtp_main(['--random', '12', '--density', '2', '--seed', '4', '--sequence', 'file',
+                     '--k-max', '64', '--open']) == 0
+    assert '12 targets, file sequence' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--targets', '/nonexistent/targets.txt'], 'cannot read'),
+    (['--random', '0'], 'n must be a positive integer'),
+    (['--random', '5', '--turning-radius', '-1'], 'turning_radius'),
+])
+def test_cli_bad_input_exits_2_without_traceback(args, message):
+    """Bad files and arguments print the reason and exit with code 2, never a traceback."""
+    result = subprocess.run([sys.executable, '-m', 'wism_planner.cli', *args],
+                            capture_output=True, text=True)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert 'Traceback' not in result.stderr
+
+
+def test_cli_reports_the_bad_line(tmp_path, capsys):
+    """A malformed target file is reported with its line number."""
+    targets = write(tmp_path, '0 0\n1 1\n2 two\n')
+    assert dtp_main(['--targets', str(targets)]) == 2
+    assert f'{targets}:3' in capsys.readouterr().err
+
+
+def test_cli_heading_units_are_radians(tmp_path):
+    """Headings in the JSON are radians in [0, 2 pi)."""
+    out_json = tmp_path / 'tour.json'
+    assert dtp_main(['--random', '7', '--seed', '1', '--json', str(out_json), '--quiet']) == 0
+    heads = json.loads(out_json.read_text())['headings']
+    assert all(0.0 <= h < 2 * math.pi for h in heads)
