@@ -364,21 +364,22 @@ class _IrisState:
                                TWO_PI / resolution)
 
     def upper_bound(self, incumbent):
-        """Best feasible headings over the interval bounds and lower-bound headings."""
+        """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
         n = self.points.shape[0]
         lb_heads = np.empty((n, 2))
         _lower_bound_headings(self.points, self.starts, self.widths, self.choice, self.closed,
                               lb_heads)
         extra = 3 if incumbent is not None else 2
-        m = int(self.counts.max()) + extra
+        m = 2 * int(self.counts.max()) + extra
         candidates = np.zeros((n, m))
-        n_candidates = self.counts + extra
+        n_candidates = 2 * self.counts + extra
         for i in range(n):
             k = self.counts[i]
             candidates[i, :k] = self.starts[i, :k]
-            candidates[i, k:k + 2] = lb_heads[i]
+            candidates[i, k:2 * k] = self.starts[i, :k] + 0.5 * self.widths[i, :k]
+            candidates[i, 2 * k:2 * k + 2] = lb_heads[i]
             if incumbent is not None:
-                candidates[i, k + 2] = incumbent[i]
+                candidates[i, 2 * k + 2] = incumbent[i]
         weights = np.zeros((max(self.n_edges, 1), m, m))
         _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights)
         choice = np.zeros(n, dtype=np.int64)
