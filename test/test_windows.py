@@ -1,0 +1,92 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import numpy as np
+import pytest
+
+from wism_planner.dtp import solve_dtp
+from wism_planner.instances import random_instance
+from wism_planner.windows import window_key, windowed_leg_sum, WindowedIris, windows
+
+
+def test_windows_are_cyclic():
+    """Row i holds w + 1 consecutive entries starting at position i, wrapping around."""
+    rows = windows([4, 2, 0, 1, 3], 3)
+    np.testing.assert_array_equal(rows, [[4, 2, 0, 1], [2, 0, 1, 3], [0, 1, 3, 4],
+                                         [1, 3, 4, 2], [3, 4, 2, 0]])
+    with pytest.raises(ValueError):
+        windows([0, 1], 0)
+    with pytest.raises(ValueError):
+        windows([0], 3)
+
+
+def test_window_key_is_reversal_symmetric():
+    """A window and its reverse share a key; other windows do not."""
+    assert window_key((3, 1, 4, 2)) == window_key((2, 4, 1, 3))
+    assert window_key((3, 1, 4, 2)) != window_key((3, 4, 1, 2))
+
+
+@pytest.mark.parametrize('window_size', [2, 3, 5])
+def test_window_sums_with_fixed_headings_give_the_tour(window_size):
+    """Eq. 7: (1/w) x the window leg sums equals the closed tour length for given headings."""
+    points = random_instance(12, 1.0, seed=2)
+    sequence = np.random.default_rng(2).permutation(12)
+    solution = solve_dtp(points, sequence, k_max=64)
+    total = windowed_leg_sum(points, sequence, solution.headings, 1.0, window_size)
+    assert total == pytest.approx(solution.cost, rel=1e-9)
+
+
+@pytest.mark.parametrize('density, seed', [(0.5, 1), (1.0, 2), (4.0, 3)])
+def test_windowed_lower_bounds_are_below_the_closed_tour(density, seed):
+    """Eq. 9: windowed open-DTP lower bounds <= the closed DTP cost (and its lower bound)."""
+    points = random_instance(10, density, seed)
+    sequence = np.random.default_rng(seed).permutation(10)
+    closed = solve_dtp(points, sequence, k_max=1024, gap_tolerance=0.0)
+    wiris = WindowedIris(points, k_max=64)
+    assert wiris.tour_lower_bound(sequence) <= closed.lower_bound + 1e-9
+    assert wiris.tour_lower_bound(sequence) <= wiris.tour_estimate(sequence)
+    assert wiris.tour_estimate(sequence) <= closed.cost * 1.05
+
+
+def test_cache_is_shared_by_reversed_windows():
+    """Evaluating a sequence and its reverse solves each window once, with equal results."""
+    points = random_instance(9, 1.0, seed=4)
+    sequence = np.random.default_rng(4).permutation(9)
+    wiris = WindowedIris(points, k_max=16)
+    forward = wiris.tour_estimate(sequence)
+    solved = wiris.cached_windows
+    assert solved == 9
+    assert wiris.tour_estimate(sequence[::-1]) == pytest.approx(forward, rel=1e-12)
+    assert wiris.cached_windows == solved
+    fresh = WindowedIris(points, k_max=16)
+    assert fresh.tour_estimate(sequence[::-1]) == pytest.approx(forward, rel=1e-9)
+
+
+def test_reversed_window_has_the_same_open_cost():
+    """The open DTP of a window and of its reverse have the same cost."""
+    points = random_instance(4, 1.0, seed=7)
+    a = solve_dtp(points, [0, 1, 2, 3], closed=False, k_max=1024, gap_tolerance=0.0)
+    b = solve_dtp(points, [3, 2, 1, 0], closed=False, k_max=1024, gap_tolerance=0.0)
+    assert a.cost == pytest.approx(b.cost, rel=2e-3)
+    assert max(a.lower_bound, b.lower_bound) <= min(a.cost, b.cost) + 1e-9
+
+
+def test_bad_sequences_raise():
+    """A sequence that is not a permutation of the targets raises ValueError."""
+    wiris = WindowedIris(random_instance(5, 1.0, seed=1))
+    with pytest.raises(ValueError, match='permutation'):
+        wiris.tour_estimate([0, 1, 2, 3, 3])
+    with pytest.raises(ValueError):
+        WindowedIris([[0.0, 0.0], [np.nan, 1.0]])

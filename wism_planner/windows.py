@@ -1,0 +1,135 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Windowed tour costs (section V-A of the paper).
+
+A window of size w is w + 1 consecutive locations of a cyclic sequence; there are n of
+them, one starting at every position.  With the open-DTP cost C̄ of each window,
+C̃_w(Σ) = (1/w) Σ_i C̄(Σ_{w,i}) (eq. 8) estimates the closed DTP cost, and is a lower
+bound on it when each C̄ is (eq. 9).  ``WindowedIris`` evaluates it with open IRIS
+(the paper's WIRIS evaluator) and caches every window's cost.
+"""
+
+import numpy as np
+
+from .dtp import solve_dtp
+from .dubins import check_turning_radius, dubins_length
+
+
+def windows(sequence, window_size: int = 3) -> np.ndarray:
+    """
+    Return the n cyclic windows of ``sequence``: row i is (σ_i, ..., σ_{i+w}).
+
+    :raises ValueError: unless ``window_size`` >= 1 and the sequence has >= 2 entries.
+    """
+    seq = np.asarray(sequence, dtype=np.int64)
+    if seq.ndim != 1 or len(seq) < 2:
+        raise ValueError('sequence must be 1-D with at least 2 locations')
+    if isinstance(window_size, bool) or int(window_size) != window_size or window_size < 1:
+        raise ValueError(f'window_size must be a positive integer; got {window_size!r}')
+    n = len(seq)
+    index = (np.arange(n)[:, None] + np.arange(int(window_size) + 1)[None, :]) % n
+    return seq[index]
+
+
+def window_key(window) -> tuple:
+    """
+    Return the cache key of a window: the same for the window and its reverse.
+
+    Reversing a Dubins path and turning every heading by pi gives a forward path of
+    the same length, so a window and its reverse have the same open-DTP cost.
+    """
+    forward = tuple(int(i) for i in window)
+    backward = forward[::-1]
+    return min(forward, backward)
+
+
+def windowed_leg_sum(points, sequence, headings, turning_radius: float = 1.0,
+                     window_size: int = 3) -> float:
+    """
+    Return (1/w) Σ_i of the leg lengths inside window i, for fixed headings (eq. 7).
+
+    ``headings[i]`` is the heading at ``points[sequence[i]]``.  Every leg lies in w
+    windows, so this equals the closed tour length with those headings.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    seq = np.asarray(sequence, dtype=np.int64)
+    heading_of = dict(zip(seq.tolist(), np.asarray(headings, dtype=np.float64).tolist()))
+    total = 0.0
+    for window in windows(seq, window_size):
+        for a, b in zip(window[:-1], window[1:]):
+            total += dubins_length((*pts[a], heading_of[a]), (*pts[b], heading_of[b]),
+                                   turning_radius)
+    return total / window_size
+
+
+class WindowedIris:
+    """
+    The windowed cost C̃_w of sequences over one target set, by open IRIS per window.
+
+    Window costs and their lower bounds are cached by location indices (a window and
+    its reverse share an entry), so re-evaluating similar sequences is cheap.
+    """
+
+    def __init__(self, points, turning_radius: float = 1.0, window_size: int = 3,
+                 k_max: int = 16, gap_tolerance: float = 0.0):
+        self.points = np.array(points, dtype=np.float64)
+        if self.points.ndim != 2 or self.points.shape[1] != 2 or len(self.points) < 2:
+            raise ValueError('points must be an (n, 2) array with n >= 2')
+        if not np.all(np.isfinite(self.points)):
+            raise ValueError('points must be finite')
+        self.turning_radius = check_turning_radius(turning_radius)
+        self.window_size = int(window_size)
+        windows([0, 1], self.window_size)  # validates the window size
+        self.k_max = k_max
+        self.gap_tolerance = gap_tolerance
+        self._cache = {}
+
+    def window_cost(self, window) -> tuple:
+        """Return (open-DTP cost, its lower bound) of one window, in metres."""
+        key = window_key(window)
+        hit = self._cache.get(key)
+        if hit is None:
+            solution = solve_dtp(self.points[list(key)], np.arange(len(key)),
+                                 turning_radius=self.turning_radius, closed=False,
+                                 k_max=self.k_max, gap_tolerance=self.gap_tolerance)
+            hit = (solution.cost, solution.lower_bound)
+            self._cache[key] = hit
+        return hit
+
+    def tour_estimate(self, sequence) -> float:
+        """Return C̃_w(sequence) (eq. 8) with open-IRIS window costs, in metres."""
+        seq = np.asarray(sequence)
+        self._check_sequence(seq)
+        return sum(self.window_cost(w)[0] for w in windows(seq, self.window_size)) \
+            / self.window_size
+
+    def tour_lower_bound(self, sequence) -> float:
+        """Return (1/w) Σ of the windows' open-DTP lower bounds: <= the closed DTP (eq. 9)."""
+        seq = np.asarray(sequence)
+        self._check_sequence(seq)
+        return sum(self.window_cost(w)[1] for w in windows(seq, self.window_size)) \
+            / self.window_size
+
+    @property
+    def cached_windows(self) -> int:
+        """How many distinct windows have been solved."""
+        return len(self._cache)
+
+    def _check_sequence(self, seq):
+        n = len(self.points)
+        if seq.ndim != 1 or not np.array_equal(np.sort(seq), np.arange(n)):
+            raise ValueError(f'sequence must be a permutation of range({n})')
