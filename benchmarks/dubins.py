@@ -100,13 +100,9 @@ def main():
             b.setYaw(e[2])
             space.distance(a, b)
         ompl = time.perf_counter() - t
-        t = time.perf_counter()
-        for s, e in zip(starts[:m].tolist(), ends[:m].tolist()):
-            b.setX(e[0])
-        loop = time.perf_counter() - t
-        print(f'OMPL DubinsStateSpace.distance from Python: {1e9 * ompl / m:.1f} ns per '
-              f'evaluation ({1e9 * (ompl - loop) / m:.1f} ns without the Python loop); '
-              f'batch kernel is {ompl / m / (min(kernel) / n):.1f}x faster')
+        print(f'OMPL DubinsStateSpace.distance called from Python (six state setters and a '
+              f'distance call per pair): {1e9 * ompl / m:.1f} ns per evaluation; the batch '
+              f'kernel is {ompl / m / (min(kernel) / n):.1f}x faster')
 
     with tempfile.TemporaryDirectory() as cache_dir:
         cold = compile_seconds(cache_dir)
