@@ -16,7 +16,21 @@
 """
 Conversions between ROS 2 messages and numpy arrays; no planning logic.
 
-Only attribute access is used, so the adapters work with rclpy's generated message
-classes and with the rosbags Jazzy typestore alike.  The adapters arrive with the
-planning node.
+Only attribute access and keyword constructors are used, so the adapters work with
+rclpy's generated message classes and with the rosbags Jazzy typestore alike.
 """
+
+from .path import MessageTypes, poses_to_path, rclpy_message_types, waypoints_to_pose_array
+from .quaternion import quaternion_to_yaw, yaw_to_quaternion
+from .targets import polygon_to_points, pose_array_to_points
+
+__all__ = [
+    'MessageTypes',
+    'polygon_to_points',
+    'pose_array_to_points',
+    'poses_to_path',
+    'quaternion_to_yaw',
+    'rclpy_message_types',
+    'waypoints_to_pose_array',
+    'yaw_to_quaternion',
+]
