@@ -34,7 +34,8 @@ import time
 import numba as nb
 import numpy as np
 
-from .dubins import _atan2, _mod2pi, _normalized_length, check_turning_radius, TWO_PI
+from .dubins import (_atan2, _mod2pi, _normalized_length, check_turning_radius,
+                     dubins_length_kernel, TWO_PI)
 from .intervals import dip_kernel
 
 # An interval counts as at the resolution when its width is within this factor of it.
@@ -216,10 +217,8 @@ def _dubins_matrix(points, candidates, n_candidates, closed, weights):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _leg(points, i, k, hi, hk):
-    dx = points[k, 0] - points[i, 0]
-    dy = points[k, 1] - points[i, 1]
-    phi = _atan2(dy, dx)
-    return _normalized_length(hi - phi, hk - phi, math.sqrt(dx * dx + dy * dy))
+    return dubins_length_kernel(points[i, 0], points[i, 1], hi, points[k, 0], points[k, 1], hk,
+                                1.0)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')

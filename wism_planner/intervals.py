@@ -29,7 +29,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .dubins import _atan2, _mod2pi, _normalized_length, check_turning_radius, TWO_PI
+from .dubins import _atan2, _mod2pi, check_turning_radius, dubins_length_kernel, TWO_PI
 
 # Headings within this angle outside an interval still count as inside.  Erring on the
 # permissive side can only lower the DIP, which keeps it a valid lower bound.
@@ -41,14 +41,6 @@ _COINCIDENT = 1e-12
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _inside(heading, start, width):
     return _mod2pi(heading - start + _ANGLE_TOL) <= width + 2.0 * _ANGLE_TOL
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def _dubins_unit(x1, y1, h1, x2, y2, h2):
-    dx = x2 - x1
-    dy = y2 - y1
-    phi = _atan2(dy, dx)
-    return _normalized_length(h1 - phi, h2 - phi, math.sqrt(dx * dx + dy * dy))
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -133,7 +125,7 @@ def dip_kernel(x1, y1, a1, w1, x2, y2, a2, w2):
     # Both headings on interval bounds: plain Dubins maneuvers.
     for h1 in (a1, a1 + w1):
         for h2 in (a2, a2 + w2):
-            length = _dubins_unit(x1, y1, h1, x2, y2, h2)
+            length = dubins_length_kernel(x1, y1, h1, x2, y2, h2, 1.0)
             if length < best:
                 best = length
                 h1_best = h1
