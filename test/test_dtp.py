@@ -147,6 +147,9 @@ def test_degenerate_instances():
                                                      True)))
     same = solve_dtp([[1.0, 1.0]] * 4, np.arange(4))
     assert same.cost == pytest.approx(0.0, abs=1e-9)
+    for closed in (True, False):
+        pair = solve_dtp([[1.0, 1.0]] * 2, [1, 0], closed=closed)
+        assert pair.cost == pytest.approx(0.0, abs=1e-9) and pair.lower_bound <= pair.cost
     line = np.column_stack([np.arange(6.0) * 3, np.zeros(6)])
     collinear = solve_dtp(line, np.arange(6), gap_tolerance=0.0, k_max=256)
     assert 30.0 <= collinear.lower_bound <= collinear.cost

@@ -412,9 +412,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     deadline = None if time_limit is None else t0 + float(time_limit)
     n = pts.shape[0]
     closed = bool(closed)
-    if n == 1 or (n == 2 and not closed and np.all(pts[0] == pts[1])):
-        heading = 0.0
-        return _solution(seq, np.full(n, heading), 0.0, 0.0, closed, r, n, 1, 1, 0, t0, 'exact')
+    if n == 1:
+        return _solution(seq, np.zeros(1), 0.0, 0.0, closed, r, 1, 1, 1, 0, t0, 'exact')
     unit = np.ascontiguousarray(pts[seq] / r)
     state = _IrisState(unit, closed)
     lower = 0.0
