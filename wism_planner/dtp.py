@@ -286,17 +286,22 @@ def _lower_bound_headings(points, starts, widths, choice, closed, out_heads):
         out_heads[k, 0] = h2
 
 
-def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit):
+def check_points(points) -> np.ndarray:
+    """Return ``points`` as an (n, 2) float64 array; ValueError if empty or not finite."""
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ValueError(f'points must be an (n, 2) array of x, y; got shape {pts.shape}')
-    n = pts.shape[0]
-    if n == 0:
+    if pts.shape[0] == 0:
         raise ValueError('points is empty: at least one location is needed')
     finite = np.all(np.isfinite(pts), axis=1)
     if not np.all(finite):
         bad = int(np.flatnonzero(~finite)[0])
         raise ValueError(f'points must be finite; point {bad} is {pts[bad].tolist()}')
+    return pts
+
+
+def check_sequence(sequence, n: int) -> np.ndarray:
+    """Return ``sequence`` as int64; ValueError unless it is a permutation of range(n)."""
     seq = np.asarray(sequence)
     if seq.ndim != 1 or seq.shape[0] != n:
         raise ValueError(f'sequence must list each of the {n} locations once; got shape '
@@ -307,6 +312,12 @@ def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit
     seq = seq.astype(np.int64)
     if not np.array_equal(np.sort(seq), np.arange(n)):
         raise ValueError(f'sequence must be a permutation of range({n})')
+    return seq
+
+
+def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit):
+    pts = check_points(points)
+    seq = check_sequence(sequence, pts.shape[0])
     r = check_turning_radius(turning_radius)
     if isinstance(k_max, bool) or int(k_max) != k_max or k_max < 1:
         raise ValueError(f'k_max must be a positive integer; got {k_max!r}')

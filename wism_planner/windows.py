@@ -25,7 +25,7 @@ bound on it when each C̄ is (eq. 9).  ``WindowedIris`` evaluates it with open I
 
 import numpy as np
 
-from .dtp import solve_dtp
+from .dtp import check_points, check_sequence, solve_dtp
 from .dubins import check_turning_radius, dubins_length
 
 
@@ -86,11 +86,9 @@ class WindowedIris:
 
     def __init__(self, points, turning_radius: float = 1.0, window_size: int = 3,
                  k_max: int = 16, gap_tolerance: float = 0.0):
-        self.points = np.array(points, dtype=np.float64)
-        if self.points.ndim != 2 or self.points.shape[1] != 2 or len(self.points) < 2:
-            raise ValueError('points must be an (n, 2) array with n >= 2')
-        if not np.all(np.isfinite(self.points)):
-            raise ValueError('points must be finite')
+        self.points = check_points(points).copy()
+        if len(self.points) < 2:
+            raise ValueError('points must hold at least 2 locations')
         self.turning_radius = check_turning_radius(turning_radius)
         self.window_size = int(window_size)
         windows([0, 1], self.window_size)  # validates the window size
@@ -112,15 +110,13 @@ class WindowedIris:
 
     def tour_estimate(self, sequence) -> float:
         """Return C̃_w(sequence) (eq. 8) with open-IRIS window costs, in metres."""
-        seq = np.asarray(sequence)
-        self._check_sequence(seq)
+        seq = check_sequence(sequence, len(self.points))
         return sum(self.window_cost(w)[0] for w in windows(seq, self.window_size)) \
             / self.window_size
 
     def tour_lower_bound(self, sequence) -> float:
         """Return (1/w) Σ of the windows' open-DTP lower bounds: <= the closed DTP (eq. 9)."""
-        seq = np.asarray(sequence)
-        self._check_sequence(seq)
+        seq = check_sequence(sequence, len(self.points))
         return sum(self.window_cost(w)[1] for w in windows(seq, self.window_size)) \
             / self.window_size
 
@@ -128,8 +124,3 @@ class WindowedIris:
     def cached_windows(self) -> int:
         """How many distinct windows have been solved."""
         return len(self._cache)
-
-    def _check_sequence(self, seq):
-        n = len(self.points)
-        if seq.ndim != 1 or not np.array_equal(np.sort(seq), np.arange(n)):
-            raise ValueError(f'sequence must be a permutation of range({n})')
