@@ -177,11 +177,16 @@ def _shortest_walk(weights, counts, closed, choice):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _split_selected(starts, widths, counts, dirty, choice, min_width):
+def _split_selected(starts, widths, counts, dirty, choice, min_width, closed):
     """Halve every selected interval wider than ``min_width``; return how many were split."""
     n = counts.shape[0]
     n_split = 0
     for i in range(n):
+        if not closed and (i == 0 or i == n - 1):
+            # An open end keeps its one full-circle interval: the DIP of an edge whose
+            # end heading is free over the whole circle is exact, so splitting it cannot
+            # tighten the bound.
+            continue
         a = choice[i]
         if widths[i, a] > min_width * _WIDTH_SLACK:
             half = 0.5 * widths[i, a]
@@ -371,7 +376,7 @@ class _IrisState:
         if self.counts.max() >= self.capacity:
             self._grow()
         return _split_selected(self.starts, self.widths, self.counts, self.dirty, self.choice,
-                               TWO_PI / resolution)
+                               TWO_PI / resolution, self.closed)
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
