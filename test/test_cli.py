@@ -86,6 +86,22 @@ def test_etsp_sequence_is_optimal_on_small_instances():
     assert length(sequence) == pytest.approx(best, rel=1e-9)
 
 
+@pytest.mark.parametrize('density', [10.0, 0.1])
+def test_etsp_sequence_has_no_improving_two_opt_move(density):
+    """Dense instances (legs far below 1 m) get as good tours as sparse ones."""
+    points = random_instance(80, density, seed=6)
+    order = points[etsp_sequence(points)]
+    nxt = np.roll(order, -1, axis=0)
+    leg = np.hypot(*(nxt - order).T)
+    # Replacing legs (a, a+1) and (b, b+1) by (a, b) and (a+1, b+1):
+    ab = np.hypot(*(order[:, None, :] - order[None, :, :]).transpose(2, 0, 1))
+    nn = np.hypot(*(nxt[:, None, :] - nxt[None, :, :]).transpose(2, 0, 1))
+    gain = leg[:, None] + leg[None, :] - ab - nn
+    near = np.abs(np.subtract.outer(np.arange(80), np.arange(80))) % 79 <= 1
+    gain[near] = 0.0  # the same or adjacent legs: not a move
+    assert gain.max() <= 1e-6 * leg.sum()
+
+
 def test_cli_solves_and_writes_outputs(tmp_path, capsys):
     """wism-dtp prints a summary and writes a JSON record and a PNG picture."""
     targets = write(tmp_path, '0 0\n4 1\n2 5\n-1 3\n6 4\n')

@@ -18,6 +18,30 @@
 import numpy as np
 
 
+# LKH works on integer weights: matrices are scaled so the largest finite entry is this.
+_LKH_SCALE = 1e7
+
+
+def solve_atsp(weights, runs: int = 1) -> np.ndarray:
+    """
+    Return a short tour (a permutation) of the complete graph with ``weights[i, j]``.
+
+    Asymmetric matrices are allowed.  Weights are scaled to integers for LKH (the
+    ``elkai`` package), which would otherwise truncate fractional lengths.
+    """
+    import elkai  # imported here: only the LKH-based sequences need it
+
+    weights = np.asarray(weights, dtype=np.float64)
+    n = len(weights)
+    if n <= 3:
+        return np.arange(n)
+    top = float(np.max(weights))
+    scale = _LKH_SCALE / top if top > 0 else 1.0
+    matrix = np.rint(weights * scale).astype(np.int64)
+    tour = elkai.DistanceMatrix(matrix.tolist()).solve_tsp(runs=int(runs))[:-1]
+    return np.asarray(tour, dtype=np.int64)
+
+
 def etsp_sequence(points, runs: int = 1) -> np.ndarray:
     """
     Return a near-optimal Euclidean TSP visiting order of ``points``, starting at 0.
@@ -29,9 +53,6 @@ def etsp_sequence(points, runs: int = 1) -> np.ndarray:
     n = len(pts)
     if n <= 3:
         return np.arange(n)
-    import elkai  # imported here: only this baseline needs LKH
-
     distances = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-    tour = elkai.DistanceMatrix(distances.tolist()).solve_tsp(runs=int(runs))[:-1]
-    tour = np.asarray(tour, dtype=np.int64)
+    tour = solve_atsp(distances, runs)
     return np.roll(tour, -int(np.flatnonzero(tour == 0)[0]))
