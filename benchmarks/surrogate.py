@@ -1,0 +1,193 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The windowing surrogate: window accuracy, tour ranking quality and speed.
+
+For each model file (default: the shipped model):
+
+1. Window level, on fresh windows labelled by open IRIS (gap 0.1 %): the paper's
+   distribution (i.i.d. N(0, 1) coordinates) and windows of sequences on the paper's
+   instances (n = 100, d = 0.1, 1, 10; half from random permutations, half from
+   near-optimal Euclidean tours): MSE on the standardized cost (the paper: 1.94e-2),
+   mean relative error, mean estimate / label.
+2. Tour level, on the paper's instances: sequences of mixed quality (random
+   permutations, Euclidean tours perturbed by random inversions, and a WiSM-EA
+   population) against their closed IRIS cost (k_max 1024, gap 0.1 %): Kendall tau and
+   Spearman rho, overall and on the EA population alone, and estimate / cost.
+3. Speed on one core at n = 100: microseconds per window uncached and cached, tour
+   estimates per second with every window cached, and the evaluation rate of the EA.
+
+`python benchmarks/surrogate.py --models a.npz b.npz --samples 4000 --sequences 20`
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from wism_planner.dtp import solve_dtp
+from wism_planner.ea import EAParameters, evolve, random_population, simple_inversion
+from wism_planner.etsp import etsp_sequence
+from wism_planner.instances import random_instance
+from wism_planner.surrogate import DEFAULT_MODEL, load_model, TourEstimator
+from wism_planner.windows import windows
+
+
+def ranks(values):
+    order = np.argsort(values, kind='mergesort')
+    out = np.empty(len(values))
+    out[order] = np.arange(len(values))
+    return out
+
+
+def kendall_tau(a, b):
+    """Kendall's tau-a over all pairs."""
+    a, b = np.asarray(a), np.asarray(b)
+    sa = np.sign(a[:, None] - a[None, :])
+    sb = np.sign(b[:, None] - b[None, :])
+    n = len(a)
+    return float((sa * sb).sum() / (n * (n - 1)))
+
+
+def spearman_rho(a, b):
+    return float(np.corrcoef(ranks(a), ranks(b))[0, 1])
+
+
+def open_labels(windows_xy):
+    order = np.arange(windows_xy.shape[1])
+    return np.array([solve_dtp(w, order, closed=False, gap_tolerance=1e-3).cost
+                     for w in windows_xy])
+
+
+def window_sets(samples, rng):
+    """(name, windows at unit radius, labels) for each held-out window set."""
+    sets = []
+    normal = rng.standard_normal((samples, 4, 2))
+    sets.append(('N(0,1)', normal))
+    for density in (0.1, 1.0, 10.0):
+        points = random_instance(100, density, seed=101)
+        tour = etsp_sequence(points)
+        rows = []
+        for k in range(-(-samples // 200)):
+            seq = tour if k % 2 else rng.permutation(100)
+            rows.append(points[windows(seq, 3)])
+        sets.append((f'n=100 d={density:g}', np.concatenate(rows)[:samples]))
+    return [(name, w, open_labels(w)) for name, w in sets]
+
+
+def perturbed(sequence, moves, rng):
+    seq = sequence.copy()
+    child = np.empty_like(seq)
+    for _ in range(moves):
+        i, j = np.sort(rng.choice(len(seq), 2, replace=False))
+        simple_inversion(seq, i, j, child)
+        seq, child = child, seq
+    return seq
+
+
+def tour_sets(count, rng, model, seconds):
+    """Per density: points, the sequences and their kind, and closed IRIS costs."""
+    out = []
+    for density in (0.1, 1.0, 10.0):
+        points = random_instance(100, density, seed=202)
+        tour = etsp_sequence(points)
+        sequences = [rng.permutation(100) for _ in range(count)]
+        kinds = ['random'] * count
+        for k in range(count):
+            sequences.append(perturbed(tour, 1 + k % 10, rng))
+            kinds.append('perturbed')
+        estimator = TourEstimator(points, model)
+        result = evolve(random_population(100, 100, rng), EAParameters(), surrogate=estimator,
+                        seed=int(rng.integers(1 << 31)), deadline=time.perf_counter() + seconds)
+        unique = np.unique(result.final_population, axis=0)
+        for seq in unique[rng.permutation(len(unique))[:count]]:
+            sequences.append(seq)
+            kinds.append('ea')
+        costs = np.array([solve_dtp(points, s, gap_tolerance=1e-3).cost for s in sequences])
+        out.append((density, points, np.array(sequences), np.array(kinds), costs))
+    return out
+
+
+def speed(model, rng):
+    points = random_instance(100, 1.0, seed=303)
+    estimator = TourEstimator(points, model)
+    population = np.stack([rng.permutation(100) for _ in range(2000)])
+    estimator.population_estimates(population[:2])
+    estimator.clear_cache()
+    t0 = time.perf_counter()
+    estimator.population_estimates(population)
+    uncached = (time.perf_counter() - t0) / (2000 * 100)
+    hot = np.stack([population[0]] * 20000)
+    t0 = time.perf_counter()
+    estimator.population_estimates(hot)
+    hot_seconds = time.perf_counter() - t0
+    result = evolve(random_population(100, 100, rng), EAParameters(), surrogate=estimator,
+                    seed=1, deadline=time.perf_counter() + 3.0)
+    return uncached, hot_seconds / (20000 * 100), 20000 / hot_seconds, \
+        result.evaluations / result.elapsed
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--models', nargs='+', default=[str(DEFAULT_MODEL)])
+    parser.add_argument('--samples', type=int, default=4000, help='windows per window set')
+    parser.add_argument('--sequences', type=int, default=20,
+                        help='sequences of each kind per density')
+    parser.add_argument('--ea-seconds', type=float, default=2.0,
+                        help='EA run that provides the EA-population sequences')
+    parser.add_argument('--seed', type=int, default=0)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    models = [(path, load_model(path)) for path in args.models]
+    t0 = time.perf_counter()
+    sets = window_sets(args.samples, rng)
+    print(f'labelled {sum(len(s[2]) for s in sets)} windows in {time.perf_counter() - t0:.0f} s')
+    print('\nwindow level: MSE on the standardized cost | mean relative error | '
+          'mean estimate/label')
+    for path, model in models:
+        print(f'  {path}: {model.features} features, {model.target} target, hidden '
+              f'{model.hidden_sizes}, {model.parameter_count} parameters')
+        for name, windows_xy, labels in sets:
+            predicted = model.predict(windows_xy)
+            mse = np.mean((predicted - labels) ** 2) / np.var(labels)
+            relative = np.mean(np.abs(predicted - labels) / labels)
+            ratio = np.mean(predicted / labels)
+            print(f'    {name:>14}: {mse:9.3e} | {100 * relative:6.2f} % | {ratio:.4f}')
+    print('\ntour level (closed IRIS cost, n = 100): Kendall tau / Spearman rho, all | '
+          'EA population; mean estimate/cost')
+    for path, model in models:
+        print(f'  {path}')
+        sets = tour_sets(args.sequences, rng, model, args.ea_seconds)
+        for density, points, sequences, kinds, costs in sets:
+            estimates = TourEstimator(points, model).population_estimates(sequences)
+            ea = kinds == 'ea'
+            print(f'    d = {density:4g}: all {kendall_tau(estimates, costs):.3f} / '
+                  f'{spearman_rho(estimates, costs):.3f} | EA '
+                  f'{kendall_tau(estimates[ea], costs[ea]):.3f} / '
+                  f'{spearman_rho(estimates[ea], costs[ea]):.3f}; estimate/cost '
+                  f'{np.mean(estimates / costs):.4f} ({len(costs)} sequences, '
+                  f'{np.count_nonzero(ea)} from the EA)')
+    print('\nspeed (one core, n = 100): us/window uncached | us/window cached | '
+          'cached tours/s | EA evaluations/s')
+    for path, model in models:
+        uncached, cached, tours, ea_rate = speed(model, rng)
+        print(f'  {path}: {1e6 * uncached:.3f} | {1e6 * cached:.4f} | {tours:,.0f} | '
+              f'{ea_rate:,.0f}')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,100 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import json
+
+import numpy as np
+import pytest
+
+from wism_planner.cli import train_main
+from wism_planner.dtp import solve_dtp
+from wism_planner.surrogate import load_model, TourEstimator
+from wism_planner.training import (generate_dataset, label_windows, load_dataset,
+                                   sample_windows)
+
+
+def test_sampled_windows_follow_the_requested_distribution():
+    """'normal' is i.i.d. N(0, 1); 'log-scale' spreads the window scales over 0.1 .. 10."""
+    rng = np.random.default_rng(0)
+    normal = sample_windows(rng, 20000, 'normal')
+    assert normal.shape == (20000, 4, 2)
+    assert abs(normal.mean()) < 0.02 and abs(normal.std() - 1.0) < 0.02
+    spread = sample_windows(rng, 20000, 'log-scale').std(axis=(1, 2))
+    assert np.quantile(spread, 0.05) < 0.3 and np.quantile(spread, 0.95) > 3.0
+    with pytest.raises(ValueError):
+        sample_windows(rng, 5, 'uniform')
+
+
+def test_labels_are_open_iris_costs_with_their_lower_bounds():
+    """Each label is the open-DTP cost found by IRIS, above its lower bound."""
+    windows_xy = sample_windows(np.random.default_rng(1), 8)
+    cost, lower_bound = label_windows(windows_xy, k_max=256, gap_tolerance=1e-3)
+    for w, c, lb in zip(windows_xy, cost, lower_bound):
+        solution = solve_dtp(w, np.arange(4), closed=False, k_max=256, gap_tolerance=1e-3)
+        assert c == solution.cost and lb == solution.lower_bound
+        assert lb <= c <= lb * 1.01 + 1e-9
+
+
+def test_generation_is_chunked_reproducible_and_resumes(tmp_path):
+    """An interrupted run (a missing chunk) finishes to the same data as a whole run."""
+    options = {'samples': 50, 'chunk_size': 20, 'seed': 7, 'workers': 1, 'k_max': 64,
+               'progress': False}
+    meta = generate_dataset(tmp_path / 'a', **options)
+    assert meta['samples'] == 50 and meta['k_max'] == 64
+    first = load_dataset(tmp_path / 'a')
+    assert first['points'].shape == (50, 4, 2)
+    (tmp_path / 'a' / 'chunk-00001.npz').unlink()
+    with pytest.raises(ValueError, match='incomplete'):
+        load_dataset(tmp_path / 'a')
+    generate_dataset(tmp_path / 'a', **options)
+    again = load_dataset(tmp_path / 'a')
+    for key in ('points', 'cost', 'lower_bound'):
+        np.testing.assert_array_equal(again[key], first[key])
+    with pytest.raises(ValueError, match='other settings'):
+        generate_dataset(tmp_path / 'a', **dict(options, seed=8))
+    with pytest.raises(ValueError):
+        generate_dataset(tmp_path / 'b', **dict(options, samples=0))
+
+
+def test_tiny_dataset_and_fit_end_to_end(tmp_path):
+    """The command line makes data and a model whose training loss decreases."""
+    pytest.importorskip('torch')
+    data = tmp_path / 'data'
+    assert train_main(['dataset', str(data), '--samples', '200', '--chunk-size', '100',
+                       '--workers', '2', '--k-max', '64', '--quiet']) == 0
+    model_path = tmp_path / 'model.npz'
+    assert train_main(['fit', str(model_path), '--data', str(data), '--hidden', '16,16',
+                       '--max-epochs', '20', '--batch-size', '32', '--quiet']) == 0
+    model = load_model(model_path)
+    assert model.hidden_sizes == (16, 16)
+    card = (tmp_path / 'model.json').read_text()
+    assert '"validation"' in card and (tmp_path / 'model.md').exists()
+    report = json.loads(card)
+    history = report['history']
+    assert history[-1]['train_loss'] < history[0]['train_loss']
+    assert report['dataset']['samples'] == 200
+    estimate = TourEstimator(np.random.default_rng(0).normal(size=(10, 2)), model)
+    assert np.isfinite(estimate.tour_estimate(np.arange(10)))
+
+
+def test_train_command_reports_bad_arguments(tmp_path, capsys):
+    """Bad arguments exit with status 2 and a message, not a traceback."""
+    assert train_main(['fit', str(tmp_path / 'm.npz'), '--data', str(tmp_path)]) == 2
+    assert 'not a dataset' in capsys.readouterr().err
+    assert train_main(['dataset', str(tmp_path / 'd'), '--samples', '-5']) == 2
+    assert 'samples' in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        train_main(['fit', 'm.npz', '--data', 'x', '--hidden', '0,4'])
+    assert exit_info.value.code == 2
