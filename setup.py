@@ -13,6 +13,8 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
+    # The shipped surrogate model and its model card.
+    package_data={package_name: ['models/*.npz', 'models/*.json', 'models/*.md']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -27,11 +29,16 @@ setup(
             'ament-lint-flake8', 'ament-lint-pep257', 'flake8-quotes', 'flake8-import-order',
             'flake8-docstrings', 'flake8-builtins', 'flake8-comprehensions',
         ],
+        # Fitting the surrogate (wism-train fit); planning never needs it.
+        'train': ['torch>=2.1'],
     },
-    zip_safe=True,
+    zip_safe=False,
     entry_points={
         'console_scripts': [
+            'wism_planner_node = wism_planner.node:main',
+            'wism-plan = wism_planner.cli:plan_main',
             'wism-dtp = wism_planner.cli:dtp_main',
+            'wism-train = wism_planner.cli:train_main',
         ],
     },
 )

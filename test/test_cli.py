@@ -22,7 +22,7 @@ import sys
 import numpy as np
 import pytest
 
-from wism_planner.cli import dtp_main
+from wism_planner.cli import dtp_main, plan_main
 from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance, read_targets, TargetFileError
@@ -158,3 +158,57 @@ def test_cli_heading_units_are_radians(tmp_path):
     assert dtp_main(['--random', '7', '--seed', '1', '--json', str(out_json), '--quiet']) == 0
     heads = json.loads(out_json.read_text())['headings']
     assert all(0.0 <= h < 2 * math.pi for h in heads)
+
+
+def test_plan_writes_json_csv_and_picture(tmp_path, capsys):
+    """wism-plan: the JSON schema, the sampled path through every target, the PNG."""
+    targets = write(tmp_path, '# id x y\nid,x,y\n1, 0, 0\n2, 4, 1\n3, 2, 5\n4, -1, 3\n'
+                              '5, 6, 4\n6, 3, -2\n7, 4, 1\n')
+    out_json, out_csv, out_png = (tmp_path / name for name in ('t.json', 't.csv', 't.png'))
+    code = plan_main(['--targets', str(targets), '--time-limit', '3', '--seed', '1',
+                      '--turning-radius', '0.5', '--json', str(out_json), '--csv-path',
+                      str(out_csv), '--plot', str(out_png), '--max-evaluations', '3000'])
+    assert code == 0
+    captured = capsys.readouterr()
+    assert 'cost' in captured.out and 'lower bound' in captured.out
+    assert 'target 6 duplicates target 1' in captured.err
+    record = json.loads(out_json.read_text())
+    for key in ('sequence', 'headings', 'cost', 'lower_bound', 'gap', 'estimate', 'elapsed',
+                'method', 'turning_radius', 'time_limit', 'path'):
+        assert key in record
+    assert record['method'] == 'wism-ea' and record['turning_radius'] == 0.5
+    assert sorted(record['sequence']) == list(range(7)) and record['sequence'][0] == 0
+    points = read_targets(targets)
+    path = np.array(record['path'])
+    for target in points:
+        assert np.min(np.hypot(*(path[:, :2] - target).T)) < 1e-9
+    seq, heads = record['sequence'], record['headings']
+    legs = [dubins_length((*points[seq[i]], heads[i]), (*points[seq[(i + 1) % 7]],
+                          heads[(i + 1) % 7]), 0.5) for i in range(7)]
+    assert sum(legs) == pytest.approx(record['cost'], rel=1e-9)
+    poses = np.loadtxt(out_csv, delimiter=',', skiprows=1)
+    np.testing.assert_allclose(poses, path, atol=1e-8)
+    assert out_png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--targets', '/nonexistent/targets.txt'], 'cannot read'),
+    (['--random', '10', '--time-limit', '0'], 'time_limit'),
+    (['--random', '10', '--method', 'sa', '--samples', '0'], 'samples'),
+    (['--random', '10', '--model', '/nonexistent/model.npz'], 'does not exist'),
+])
+def test_plan_bad_input_exits_2_without_traceback(args, message):
+    """wism-plan reports bad files and arguments with exit code 2, never a traceback."""
+    program = 'import sys; from wism_planner.cli import plan_main; sys.exit(plan_main())'
+    result = subprocess.run([sys.executable, '-c', program, *args], capture_output=True,
+                            text=True)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert 'Traceback' not in result.stderr
+
+
+def test_plan_reports_the_bad_line(tmp_path, capsys):
+    """A malformed target file is reported with its line number."""
+    targets = write(tmp_path, '0 0\n1 1\n2 nan\n')
+    assert plan_main(['--targets', str(targets), '--quiet']) == 2
+    assert f'{targets}:3' in capsys.readouterr().err

@@ -20,8 +20,7 @@ from msg_adapters import (MessageTypes, polygon_to_points, pose_array_to_points,
 import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
-from wism_planner.dtp import solve_dtp
-from wism_planner.plotting import tour_poses
+from wism_planner.dtp import solve_dtp, tour_poses
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 T = STORE.types

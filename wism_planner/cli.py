@@ -13,10 +13,17 @@
 # limitations under the License.
 
 
-"""Command-line tools; ``wism-dtp`` solves the Dubins Touring Problem for one sequence."""
+"""
+Command-line tools.
+
+``wism-plan`` plans a Dubins tour (the sequence and the headings); ``wism-dtp``
+solves the Dubins Touring Problem for one sequence; ``wism-train`` makes surrogate
+training data and fits the window-cost model.
+"""
 
 import argparse
 import json
+from pathlib import Path
 import sys
 
 import numpy as np
@@ -117,6 +124,220 @@ def dtp_main(argv=None) -> int:
         return 2
     if not args.quiet:
         print(line)
+    return 0
+
+
+def plan_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``wism-plan``."""
+    from .solver import METHODS
+
+    parser = argparse.ArgumentParser(
+        prog='wism-plan',
+        description='Plan a short closed Dubins tour through targets (WiSM-EA by default) and '
+                    'print its length, the lower bound for its sequence and the gap.')
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument('--targets', metavar='FILE',
+                        help='target file: rows "x y" or "id x y" (comma or space separated, '
+                             '# comments, optional header)')
+    source.add_argument('--random', type=int, metavar='N',
+                        help="N random targets in the paper's square of side sqrt(N / density)")
+    parser.add_argument('--density', type=float, default=1.0,
+                        help='targets per square turning radius for --random (default 1.0)')
+    parser.add_argument('--seed', type=int, default=None,
+                        help='seed of the planner and of --random (default: random planner, '
+                             'instance seed 0)')
+    parser.add_argument('--instance-seed', type=int, default=None,
+                        help='seed of --random when it should differ from --seed')
+    parser.add_argument('--time-limit', type=float, default=5.0,
+                        help='total budget in seconds, final headings included (default 5)')
+    parser.add_argument('--turning-radius', type=float, default=1.0,
+                        help='minimum turning radius in metres (default 1.0)')
+    parser.add_argument('--method', choices=METHODS, default='wism-ea',
+                        help='planner (default wism-ea)')
+    parser.add_argument('--samples', type=int, default=None,
+                        help='headings per target for --method sa (default 8)')
+    parser.add_argument('--max-evaluations', type=int, default=None,
+                        help='EA evaluation budget (with --seed: reproducible tours)')
+    parser.add_argument('--model', metavar='FILE.npz', default=None,
+                        help='surrogate model (default: the shipped one)')
+    parser.add_argument('--step', type=float, default=None,
+                        help='spacing of the sampled path in metres (default 0.1 turning '
+                             'radius)')
+    parser.add_argument('--json', metavar='OUT', help='write the tour as JSON')
+    parser.add_argument('--plot', metavar='OUT.png', help='write a picture of the tour')
+    parser.add_argument('--csv-path', metavar='OUT', help='write the sampled poses x,y,yaw')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
+    return parser
+
+
+def plan_main(argv=None) -> int:
+    """Entry point of ``wism-plan``; returns the exit code (2 on bad input)."""
+    from .progress import ProgressBar
+    from .solver import plan_tour
+    from .surrogate import ModelFileError
+
+    args = plan_parser().parse_args(argv)
+    budget = args.time_limit if args.time_limit and args.time_limit > 0 else 1.0
+    bar = ProgressBar(budget, 'planning', 's', enabled=not args.quiet, show_rate=False)
+    state = {'last': None}
+
+    def on_progress(event):
+        state['last'] = event
+        bar.move_to(min(event.elapsed, bar.total),
+                    f'best estimate {event.best_estimate:.3f} m, generation {event.generation}')
+
+    options = {}
+    if args.samples is not None:
+        options['samples'] = args.samples
+    if args.max_evaluations is not None:
+        options['max_evaluations'] = args.max_evaluations
+    if args.model is not None:
+        options['model'] = args.model
+    try:
+        if args.targets is not None:
+            points = read_targets(args.targets)
+        else:
+            seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
+            points = random_instance(args.random, args.density, seed) * args.turning_radius
+        if args.step is not None and not args.step > 0:
+            raise ValueError(f'--step must be positive; got {args.step}')
+        step = args.step if args.step is not None else 0.1 * args.turning_radius
+        tour = plan_tour(points, time_limit=args.time_limit, turning_radius=args.turning_radius,
+                         method=args.method, seed=args.seed, on_progress=on_progress,
+                         **options)
+    except (TargetFileError, ModelFileError, ValueError) as error:
+        bar.enabled = bar.enabled and state['last'] is not None
+        bar.close()
+        print(f'wism-plan: error: {error}', file=sys.stderr)
+        return 2
+    bar.move_to(min(tour.elapsed, bar.total))
+    bar.close(f'cost {tour.cost:.3f} m')
+    try:
+        if args.json:
+            with open(args.json, 'w', encoding='utf-8') as stream:
+                json.dump(tour.to_dict(step=step), stream, indent=1)
+        if args.csv_path:
+            np.savetxt(args.csv_path, tour.sample(step), delimiter=',', header='x,y,yaw',
+                       comments='', fmt='%.9g')
+        if args.plot:
+            from .plotting import plot_tour
+
+            bound = '' if np.isnan(tour.lower_bound) else \
+                f', lower bound {tour.lower_bound:.2f} m, gap {100 * tour.gap:.2f} %'
+            title = (f'{args.method}: {len(points)} targets, rho = {tour.turning_radius:g} m\n'
+                     f'cost {tour.cost:.2f} m{bound}')
+            plot_tour(args.plot, points, tour.sequence, tour.headings, tour.turning_radius,
+                      title)
+    except OSError as error:
+        print(f'wism-plan: error: cannot write output: {error}', file=sys.stderr)
+        return 2
+    if not args.quiet:
+        for duplicate, kept in tour.merged:
+            print(f'note: target {duplicate} duplicates target {kept}; visited together',
+                  file=sys.stderr)
+        print(tour.summary())
+    return 0
+
+
+def _hidden_sizes(text):
+    try:
+        sizes = tuple(int(v) for v in text.split(','))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected comma-separated integers, got {text!r}')
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f'hidden sizes must be positive, got {text!r}')
+    return sizes
+
+
+def train_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``wism-train``."""
+    from .surrogate import FEATURE_SETS, TARGETS
+    from .training import DISTRIBUTIONS
+
+    parser = argparse.ArgumentParser(
+        prog='wism-train',
+        description='Make training data for the windowing surrogate model and fit it.')
+    commands = parser.add_subparsers(dest='command', required=True)
+    data = commands.add_parser(
+        'dataset', help='label random windows with open IRIS (resumable)',
+        description='Write windows of w + 1 random points labelled with their open-DTP cost '
+                    '(open IRIS) to a folder of chunk files; running it again on the same '
+                    'folder finishes an interrupted run.')
+    data.add_argument('folder', help='output folder (created)')
+    data.add_argument('--samples', type=int, required=True, help='number of windows')
+    data.add_argument('--seed', type=int, default=0, help='random seed (default 0)')
+    data.add_argument('--distribution', choices=DISTRIBUTIONS, default='normal',
+                      help="window points: 'normal' = i.i.d. N(0, 1) coordinates (the "
+                           "paper's, default); 'log-scale' = N(0, s^2), s log-uniform in "
+                           '[0.1, 10]')
+    data.add_argument('--window-size', type=int, default=3, help='w (default 3)')
+    data.add_argument('--chunk-size', type=int, default=2000,
+                      help='windows per chunk file (default 2000)')
+    data.add_argument('--workers', type=int, default=None,
+                      help='worker processes (default: one per core)')
+    data.add_argument('--k-max', type=int, default=1024, help='IRIS k_max (default 1024)')
+    data.add_argument('--gap-tolerance', type=float, default=1e-2,
+                      help='IRIS gap tolerance (default 0.01)')
+    data.add_argument('--quiet', action='store_true', help='no progress bar')
+    fit = commands.add_parser(
+        'fit', help='train the MLP (needs PyTorch)',
+        description='Train the window-cost MLP on one or more datasets; writes the model '
+                    '(.npz) and its model card (.json and .md next to it).')
+    fit.add_argument('model', metavar='OUT.npz', help='model file to write')
+    fit.add_argument('--data', nargs='+', required=True, metavar='FOLDER',
+                     help='dataset folders made by "wism-train dataset"')
+    fit.add_argument('--features', choices=FEATURE_SETS, default='invariant',
+                     help='model inputs (default invariant; paper = raw coordinates)')
+    fit.add_argument('--target', choices=TARGETS, default='residual',
+                     help='regression target (default residual; paper = cost)')
+    fit.add_argument('--hidden', type=_hidden_sizes, default=(64, 64, 64),
+                     help='hidden layer widths, e.g. 256,256,256 (default 64,64,64)')
+    fit.add_argument('--learning-rate', type=float, default=1e-3, help='Adam lr (default 1e-3)')
+    fit.add_argument('--batch-size', type=int, default=512, help='batch size (default 512)')
+    fit.add_argument('--max-epochs', type=int, default=500, help='epoch cap (default 500)')
+    fit.add_argument('--patience', type=int, default=10,
+                     help='stop after this many epochs without improvement (default 10)')
+    fit.add_argument('--seed', type=int, default=0, help='random seed (default 0)')
+    fit.add_argument('--threads', type=int, default=None, help='torch threads')
+    fit.add_argument('--quiet', action='store_true', help='no per-epoch lines')
+    return parser
+
+
+def train_main(argv=None) -> int:
+    """Entry point of ``wism-train``; returns the exit code (2 on bad input)."""
+    from .training import fit_model, generate_dataset, load_dataset, write_model_card
+
+    args = train_parser().parse_args(argv)
+    try:
+        if args.command == 'dataset':
+            meta = generate_dataset(args.folder, args.samples, seed=args.seed,
+                                    distribution=args.distribution,
+                                    window_size=args.window_size, chunk_size=args.chunk_size,
+                                    workers=args.workers, k_max=args.k_max,
+                                    gap_tolerance=args.gap_tolerance, progress=not args.quiet)
+            if not args.quiet:
+                print(f'{meta["samples"]} windows in {args.folder} '
+                      f'({meta["generation_seconds"]:.0f} s of worker time)')
+            return 0
+        datasets = [load_dataset(folder) for folder in args.data]
+        model, report = fit_model(datasets, features=args.features, target=args.target,
+                                  hidden_sizes=args.hidden, learning_rate=args.learning_rate,
+                                  batch_size=args.batch_size, max_epochs=args.max_epochs,
+                                  patience=args.patience, seed=args.seed,
+                                  threads=args.threads, progress=not args.quiet)
+        model.save(args.model)
+        write_model_card(Path(args.model).with_suffix('.json'), report)
+    except (ValueError, ImportError) as error:
+        print(f'wism-train: error: {error}', file=sys.stderr)
+        return 2
+    except OSError as error:
+        print(f'wism-train: error: {error}', file=sys.stderr)
+        return 2
+    val = report['validation']
+    if not args.quiet:
+        print(f'{args.model}: validation MSE {val["mse_standardized_target"]:.3e} '
+              f'(standardized target), {val["mse_standardized_cost"]:.3e} (standardized '
+              f'cost), mean relative error {100 * val["mean_relative_error"]:.2f} %')
     return 0
 
 

@@ -35,7 +35,7 @@ import numba as nb
 import numpy as np
 
 from .dubins import (_atan2, _mod2pi, _normalized_length, check_turning_radius,
-                     dubins_length_kernel, TWO_PI)
+                     dubins_length_kernel, sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
 
 # An interval counts as at the resolution when its width is within this factor of it.
@@ -484,3 +484,19 @@ def _solution(seq, headings, cost, lower, closed, r, intervals, max_intervals, r
                        turning_radius=r, intervals=intervals, max_intervals=max_intervals,
                        resolution=resolution, iterations=iterations,
                        elapsed=time.perf_counter() - t0, stop_reason=stop_reason)
+
+
+def tour_poses(points, sequence, headings, turning_radius: float, step: float,
+               closed: bool = True) -> np.ndarray:
+    """Poses (x, y, heading) every ``step`` metres along the tour, through every target."""
+    ordered = np.asarray(points, dtype=np.float64)[np.asarray(sequence)]
+    n = len(ordered)
+    if n == 1:
+        return np.array([[*ordered[0], headings[0]]])
+    pieces = []
+    for i in range(n if closed else n - 1):
+        k = (i + 1) % n
+        poses = sample_maneuver((*ordered[i], headings[i]), (*ordered[k], headings[k]),
+                                turning_radius, step)
+        pieces.append(poses if not pieces else poses[1:])
+    return np.vstack(pieces)

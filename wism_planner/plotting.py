@@ -17,23 +17,7 @@
 
 import numpy as np
 
-from .dubins import sample_maneuver
-
-
-def tour_poses(points, sequence, headings, turning_radius: float, step: float,
-               closed: bool = True) -> np.ndarray:
-    """Poses (x, y, heading) every ``step`` metres along the tour, through every target."""
-    ordered = np.asarray(points, dtype=np.float64)[np.asarray(sequence)]
-    n = len(ordered)
-    if n == 1:
-        return np.array([[*ordered[0], headings[0]]])
-    pieces = []
-    for i in range(n if closed else n - 1):
-        k = (i + 1) % n
-        poses = sample_maneuver((*ordered[i], headings[i]), (*ordered[k], headings[k]),
-                                turning_radius, step)
-        pieces.append(poses if not pieces else poses[1:])
-    return np.vstack(pieces)
+from .dtp import tour_poses
 
 
 def plot_tour(path, points, sequence, headings, turning_radius: float, title: str,

@@ -1,0 +1,125 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import time
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+from wism_planner.ea import (EAParameters, evolve, order_crossover, random_population,
+                             simple_inversion)
+
+
+def invert(parent, i, j):
+    child = np.empty_like(parent)
+    simple_inversion(parent, i, j, child)
+    return child
+
+
+def crossover(first, second, i, j):
+    child = np.empty_like(first)
+    order_crossover(first, second, i, j, child, np.zeros(len(first), dtype=np.bool_))
+    return child
+
+
+def test_simple_inversion_reverses_the_segment():
+    """SIM reverses positions i..j and keeps everything else."""
+    parent = np.arange(8)
+    np.testing.assert_array_equal(invert(parent, 2, 5), [0, 1, 5, 4, 3, 2, 6, 7])
+    np.testing.assert_array_equal(invert(parent, 0, 7), parent[::-1])
+
+
+def test_order_crossover_matches_its_definition():
+    """OX1 (Larranaga et al. 1999) with one offspring, worked by hand."""
+    first = np.array([1, 2, 3, 4, 5, 6, 7, 8]) - 1
+    second = np.array([2, 4, 6, 8, 7, 5, 3, 1]) - 1
+    # Positions 3..5 keep 4 5 6 of the first parent.  The second parent read from
+    # position 6 on, cyclically, without 4 5 6, is 3 1 2 8 7; those fill positions
+    # 6, 7, 0, 1, 2.
+    child = crossover(first, second, 3, 5) + 1
+    np.testing.assert_array_equal(child, [2, 8, 7, 4, 5, 6, 3, 1])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(2, 40), st.data())
+def test_operators_keep_permutations(n, data):
+    """Both operators always return permutations of the same locations."""
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    first, second = rng.permutation(n), rng.permutation(n)
+    i = data.draw(st.integers(0, n - 1))
+    j = data.draw(st.integers(i, n - 1))
+    for child in (invert(first, i, j), crossover(first, second, i, j)):
+        np.testing.assert_array_equal(np.sort(child), np.arange(n))
+    np.testing.assert_array_equal(crossover(first, second, i, j)[i:j + 1], first[i:j + 1])
+
+
+def tour_length(points):
+    def evaluate(sequence):
+        ordered = points[sequence]
+        return float(np.hypot(*(np.roll(ordered, -1, axis=0) - ordered).T).sum())
+    return evaluate
+
+
+def test_parameters_are_validated():
+    """Population, tournament, elite and probability ranges are cross-checked."""
+    EAParameters()
+    for bad in ({'population_size': 1}, {'elite_size': 100}, {'elite_size': -1},
+                {'tournament_size': 0}, {'tournament_size': 101},
+                {'mutation_probability': 1.5}, {'population_size': 10.0}):
+        with pytest.raises(ValueError):
+            EAParameters(**bad)
+
+
+def test_elitism_keeps_the_best_and_the_run_is_reproducible():
+    """The best value never gets worse; the same seed and budget give the same result."""
+    points = np.random.default_rng(0).uniform(size=(30, 2))
+    evaluate = tour_length(points)
+    parameters = EAParameters(population_size=30, elite_size=5)
+    history = []
+    runs = []
+    for _ in range(2):
+        population = random_population(30, 30, np.random.default_rng(1))
+        runs.append(evolve(population, parameters, evaluate=evaluate, seed=3,
+                           max_generations=60,
+                           on_progress=lambda event: history.append(event.best_estimate)))
+    values = history[:len(history) // 2]
+    assert all(b <= a for a, b in zip(values, values[1:]))
+    assert runs[0].estimate == pytest.approx(evaluate(runs[0].sequence))
+    assert runs[0].estimate < min(evaluate(row) for row in
+                                  random_population(30, 30, np.random.default_rng(1)))
+    np.testing.assert_array_equal(runs[0].sequence, runs[1].sequence)
+    assert runs[0].generations == 60 and runs[0].evaluations == 30 * 61
+    # The next population starts with the elite copies of the best.
+    assert all(np.array_equal(row, runs[0].sequence) for row in runs[0].final_population[:5])
+
+
+def test_cancellation_stops_a_slow_evaluator_promptly():
+    """should_stop is honoured between evaluations, not only between generations."""
+    points = np.random.default_rng(0).uniform(size=(20, 2))
+    base = tour_length(points)
+
+    def slow(sequence):
+        time.sleep(0.01)
+        return base(sequence)
+
+    stop_at = time.perf_counter() + 0.2
+    t0 = time.perf_counter()
+    result = evolve(random_population(20, 20, np.random.default_rng(0)),
+                    EAParameters(population_size=20, elite_size=2), evaluate=slow, seed=0,
+                    should_stop=lambda: time.perf_counter() > stop_at)
+    assert result.stop_reason == 'cancelled'
+    assert time.perf_counter() - t0 < 0.5
+    assert np.isfinite(result.estimate)

@@ -1,0 +1,171 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from wism_planner.baselines import alternating_headings, sampled_tour, tour_length
+from wism_planner.dtp import solve_dtp
+from wism_planner.dubins import dubins_length
+from wism_planner.etsp import etsp_sequence
+from wism_planner.instances import random_instance
+from wism_planner.solver import METHODS, plan_tour
+
+
+def closed_length(points, sequence, headings, radius=1.0):
+    pts = np.asarray(points)[sequence]
+    n = len(pts)
+    return sum(dubins_length((*pts[i], headings[i]), (*pts[(i + 1) % n], headings[(i + 1) % n]),
+                             radius) for i in range(n))
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_every_method_returns_a_consistent_tour(method):
+    """A permutation from 0, headings whose closed tour has the reported cost."""
+    points = random_instance(12, 1.0, seed=1)
+    options = {}
+    if method.endswith('-ea'):
+        options = {'max_generations': 20 if 'wism' in method else 2}
+    if method == 'sa':
+        options = {'samples': 4}
+    tour = plan_tour(points, time_limit=30.0, method=method, seed=1, **options)
+    assert tour.sequence[0] == 0 and sorted(tour.sequence) == list(range(12))
+    assert tour.cost == pytest.approx(closed_length(points, tour.sequence, tour.headings),
+                                      rel=1e-9)
+    if not math.isnan(tour.lower_bound):
+        assert tour.lower_bound <= tour.cost + 1e-9
+    poses = tour.sample(0.2)
+    np.testing.assert_allclose(poses[0, :2], points[0])
+    np.testing.assert_allclose(poses[-1, :2], points[0])
+    record = tour.to_dict(step=0.5)
+    assert record['method'] == method and len(record['path']) > 12
+
+
+def test_small_instances_are_solved_without_the_ea():
+    """1, 2 and 3 targets: the only sequence, IRIS headings, no generations."""
+    assert plan_tour([[1.0, 2.0]], time_limit=1.0).cost == 0.0
+    for n in (2, 3):
+        points = random_instance(n, 1.0, seed=n)
+        tour = plan_tour(points, time_limit=5.0)
+        assert tour.generations == 0 and tour.stop_reason == 'exact'
+        exact = solve_dtp(points, np.arange(n), k_max=1024)
+        assert tour.cost == pytest.approx(exact.cost, rel=1e-3)
+
+
+def test_duplicates_are_merged_and_visited_together():
+    """A repeated target is reported and visited right after its twin, same heading."""
+    base = random_instance(8, 1.0, seed=4)
+    points = np.vstack([base, base[[2, 5]]])
+    tour = plan_tour(points, time_limit=10.0, method='baseline')
+    assert tour.merged == ((8, 2), (9, 5))
+    seq = list(tour.sequence)
+    assert sorted(seq) == list(range(10))
+    for duplicate, kept in tour.merged:
+        at = seq.index(kept)
+        assert seq[at + 1] == duplicate
+        assert tour.headings[at + 1] == tour.headings[at]
+    single = plan_tour(base, time_limit=10.0, method='baseline')
+    assert tour.cost == pytest.approx(single.cost, rel=1e-9)
+
+
+def test_bad_input_raises_value_errors_naming_the_problem():
+    """Empty, non-finite, unknown methods and options, bad values."""
+    points = random_instance(6, 1.0, seed=2)
+    with pytest.raises(ValueError, match='empty'):
+        plan_tour(np.zeros((0, 2)), time_limit=1.0)
+    bad = points.copy()
+    bad[4, 1] = np.inf
+    with pytest.raises(ValueError, match='point 4'):
+        plan_tour(bad, time_limit=1.0)
+    with pytest.raises(ValueError, match='method'):
+        plan_tour(points, time_limit=1.0, method='genetic')
+    with pytest.raises(ValueError, match='unknown option'):
+        plan_tour(points, time_limit=1.0, population=5)
+    for options in ({'time_limit': 0.0}, {'time_limit': float('nan')},
+                    {'time_limit': 1.0, 'turning_radius': -1.0},
+                    {'time_limit': 1.0, 'elite_size': 100},
+                    {'time_limit': 1.0, 'k_max': 0}, {'time_limit': 1.0, 'max_generations': 0}):
+        with pytest.raises(ValueError):
+            plan_tour(points, **options)
+
+
+def test_seeded_runs_with_an_evaluation_budget_are_reproducible():
+    """Same seed and budget, same tour; another seed explores differently."""
+    points = random_instance(40, 1.0, seed=5)
+    runs = [plan_tour(points, time_limit=60.0, seed=seed, max_evaluations=20000)
+            for seed in (7, 7, 8)]
+    np.testing.assert_array_equal(runs[0].sequence, runs[1].sequence)
+    assert runs[0].cost == runs[1].cost and runs[0].evaluations == 20000
+    assert not np.array_equal(runs[0].sequence, runs[2].sequence)
+
+
+def test_time_limit_is_the_whole_budget():
+    """The EA leaves room for the final IRIS: the run ends near the limit, not after it."""
+    points = random_instance(100, 1.0, seed=6)
+    plan_tour(points, time_limit=0.3, seed=0)  # JIT warm-up
+    t0 = time.perf_counter()
+    tour = plan_tour(points, time_limit=1.0, seed=0)
+    elapsed = time.perf_counter() - t0
+    assert tour.stop_reason == 'time_limit' and tour.generations > 0
+    assert elapsed < 1.5 * 1.0 + 1.0
+
+
+def test_cancellation_returns_promptly_with_the_best_so_far():
+    """should_stop ends the EA within milliseconds; the tour is still complete."""
+    points = random_instance(100, 1.0, seed=7)
+    cancel = threading.Event()
+    threading.Timer(0.3, cancel.set).start()
+    t0 = time.perf_counter()
+    tour = plan_tour(points, time_limit=30.0, seed=0, should_stop=cancel.is_set)
+    assert tour.stop_reason == 'cancelled'
+    assert time.perf_counter() - t0 < 0.3 + 2.0
+    assert sorted(tour.sequence) == list(range(100))
+
+
+def test_progress_reports_improvements():
+    """on_progress sees a decreasing best estimate with growing counters."""
+    points = random_instance(50, 1.0, seed=8)
+    events = []
+    tour = plan_tour(points, time_limit=60.0, seed=0, max_generations=200,
+                     on_progress=events.append)
+    assert len(events) >= 2
+    assert all(b.best_estimate <= a.best_estimate for a, b in zip(events, events[1:]))
+    assert all(b.evaluations > a.evaluations for a, b in zip(events, events[1:]))
+    assert events[-1].best_estimate == pytest.approx(tour.estimate)
+
+
+def test_wism_ea_beats_the_baseline_at_unit_density():
+    """Our planner's reason to exist: shorter tours than ETSP + IRIS (paper: C_r ~ 0.6)."""
+    points = random_instance(25, 1.0, seed=9)
+    baseline = plan_tour(points, time_limit=10.0, method='baseline')
+    tour = plan_tour(points, time_limit=60.0, seed=0, max_evaluations=200000)
+    assert tour.cost / baseline.cost < 0.8
+
+
+def test_baselines_order_as_in_the_paper():
+    """AA (straight legs) costs more than IRIS headings on one sequence; SA_8 beats AA."""
+    points = random_instance(15, 1.0, seed=10)
+    sequence = etsp_sequence(points)
+    aa = tour_length(points, sequence, alternating_headings(points, sequence), 1.0)
+    baseline = solve_dtp(points, sequence).cost
+    assert baseline <= aa
+    seq, headings, length = sampled_tour(points, 8)
+    assert sorted(seq) == list(range(15))
+    assert length == pytest.approx(closed_length(points, seq, headings), rel=1e-9)
+    assert length < aa

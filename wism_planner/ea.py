@@ -1,0 +1,371 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The evolutionary algorithm over visiting sequences (Algorithm 1 of the paper).
+
+A generational EA on permutations: every offspring comes from a tournament-selected
+parent by Simple Inversion Mutation (probability p_m) or, otherwise, by OX1 crossover
+with a second tournament-selected parent; after evaluating the offspring, the next
+population is e copies of the best sequence so far followed by the N - e best
+offspring (lines 11-15).  Fitness is a tour-cost estimate to minimise.  Random
+numbers come from a SplitMix64 stream of the EA's own, so runs are reproducible and
+independent of other threads.  With the WiSM surrogate the whole generation loop
+runs in numba without the GIL.
+"""
+
+from dataclasses import dataclass
+import time
+
+import numba as nb
+import numpy as np
+
+from .surrogate import sequence_estimate
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_UNIT = 1.0 / 9007199254740992.0  # 2^-53
+# Generations per kernel call are sized so one call takes about this long (s): the
+# caller sees the clock, cancellation and progress this often.
+_CHUNK_SECONDS = 0.005
+
+
+@dataclass(frozen=True)
+class EAParameters:
+    """The EA's settings (the paper's defaults)."""
+
+    population_size: int = 100
+    tournament_size: int = 3
+    mutation_probability: float = 0.8
+    elite_size: int = 20
+
+    def __post_init__(self):
+        for name in ('population_size', 'tournament_size', 'elite_size'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ValueError(f'{name} must be an integer; got {value!r}')
+        if self.population_size < 2:
+            raise ValueError(f'population_size must be >= 2; got {self.population_size}')
+        if not 1 <= self.tournament_size <= self.population_size:
+            raise ValueError(f'tournament_size must be in [1, population_size = '
+                             f'{self.population_size}]; got {self.tournament_size}')
+        if not 0 <= self.elite_size < self.population_size:
+            raise ValueError(f'elite_size must be in [0, population_size = '
+                             f'{self.population_size}); got {self.elite_size}')
+        p = self.mutation_probability
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
+            raise ValueError(f'mutation_probability must be in [0, 1]; got {p!r}')
+
+
+@nb.njit(cache=True, nogil=True)
+def _next_u64(state):
+    """SplitMix64: advance ``state[0]`` and return 64 random bits."""
+    state[0] += _GOLDEN
+    z = state[0]
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    return z ^ (z >> _S31)
+
+
+@nb.njit(cache=True, nogil=True)
+def _uniform(state):
+    return np.float64(_next_u64(state) >> _S11) * _UNIT
+
+
+@nb.njit(cache=True, nogil=True)
+def _below(state, k):
+    """Return a uniform integer in [0, k)."""
+    return min(np.int64(_uniform(state) * k), k - 1)
+
+
+@nb.njit(cache=True, nogil=True)
+def _cut_points(state, n):
+    """Two distinct positions i < j."""
+    i = _below(state, n)
+    j = _below(state, n - 1)
+    if j >= i:
+        j += 1
+    else:
+        i, j = j, i
+    return i, j
+
+
+@nb.njit(cache=True, nogil=True)
+def simple_inversion(parent, i, j, child):
+    """Write ``parent`` with positions i..j reversed to ``child`` (SIM)."""
+    n = parent.shape[0]
+    for k in range(n):
+        child[k] = parent[k]
+    while i < j:
+        child[i] = parent[j]
+        child[j] = parent[i]
+        i += 1
+        j -= 1
+
+
+@nb.njit(cache=True, nogil=True)
+def order_crossover(first, second, i, j, child, used):
+    """
+    Write the OX1 offspring of ``first`` and ``second`` to ``child``.
+
+    Positions i..j come from ``first``; the other positions,
+    from j + 1 on (cyclically), take the locations of ``second`` in its order from
+    j + 1 on, skipping those already placed.  ``used`` is scratch of length n.
+    """
+    n = first.shape[0]
+    for k in range(n):
+        used[k] = False
+    for k in range(i, j + 1):
+        child[k] = first[k]
+        used[first[k]] = True
+    at = (j + 1) % n
+    for step in range(n):
+        city = second[(j + 1 + step) % n]
+        if not used[city]:
+            child[at] = city
+            used[city] = True
+            at = (at + 1) % n
+
+
+@nb.njit(cache=True, nogil=True)
+def _tournament(fitness, size, state):
+    best = _below(state, fitness.shape[0])
+    for _ in range(size - 1):
+        other = _below(state, fitness.shape[0])
+        if fitness[other] < fitness[best]:
+            best = other
+    return best
+
+
+@nb.njit(cache=True, nogil=True)
+def _breed(population, fitness, offspring, tournament_size, mutation_probability, state,
+           used):
+    """Fill ``offspring`` with one child per row (lines 4-10 of Algorithm 1)."""
+    n = population.shape[1]
+    for c in range(offspring.shape[0]):
+        a = _tournament(fitness, tournament_size, state)
+        if _uniform(state) < mutation_probability:
+            i, j = _cut_points(state, n)
+            simple_inversion(population[a], i, j, offspring[c])
+        else:
+            b = _tournament(fitness, tournament_size, state)
+            i, j = _cut_points(state, n)
+            order_crossover(population[a], population[b], i, j, offspring[c], used)
+
+
+@nb.njit(cache=True, nogil=True)
+def _select(population, fitness, offspring, offspring_fitness, elite_size, best, best_value):
+    """
+    Next population: ``elite_size`` copies of the best of both, then the best offspring.
+
+    ``best`` / ``best_value[0]`` hold the best sequence so far and are updated.
+    Returns True when the best improved.
+    """
+    improved = False
+    for c in range(offspring.shape[0]):
+        if offspring_fitness[c] < best_value[0]:
+            best_value[0] = offspring_fitness[c]
+            best[:] = offspring[c]
+            improved = True
+    order = np.argsort(offspring_fitness, kind='mergesort')
+    size = population.shape[0]
+    for k in range(elite_size):
+        population[k] = best
+        fitness[k] = best_value[0]
+    for k in range(size - elite_size):
+        population[elite_size + k] = offspring[order[k]]
+        fitness[elite_size + k] = offspring_fitness[order[k]]
+    return improved
+
+
+@nb.njit(cache=True, nogil=True)
+def _surrogate_generations(population, fitness, offspring, offspring_fitness, settings,
+                           mutation_probability, state, used, best, best_value, generations,
+                           pts, model, cache, work):
+    """Run ``generations`` generations with WiSM fitness; return the number of improvements."""
+    tournament_size, elite_size = settings[0], settings[1]
+    improvements = 0
+    for _ in range(generations):
+        _breed(population, fitness, offspring, tournament_size, mutation_probability, state,
+               used)
+        for c in range(offspring.shape[0]):
+            offspring_fitness[c] = sequence_estimate(pts, offspring[c], model, cache, work)
+        if _select(population, fitness, offspring, offspring_fitness, elite_size, best,
+                   best_value):
+            improvements += 1
+    return improvements
+
+
+@dataclass(frozen=True)
+class Progress:
+    """An improvement of the best estimate during a run."""
+
+    elapsed: float
+    generation: int
+    evaluations: int
+    best_estimate: float
+
+
+@dataclass(frozen=True)
+class EAResult:
+    """The best sequence found and the run's counters."""
+
+    sequence: np.ndarray
+    estimate: float
+    generations: int
+    evaluations: int
+    elapsed: float
+    stop_reason: str
+    final_population: np.ndarray
+    final_fitness: np.ndarray
+
+
+def seed_state(seed) -> np.ndarray:
+    """Return the EA's random state from an int, a SeedSequence or None (fresh entropy)."""
+    sequence = seed if isinstance(seed, np.random.SeedSequence) else \
+        np.random.SeedSequence(seed)
+    return sequence.generate_state(1, dtype=np.uint64)
+
+
+def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
+           evaluate=None, seed=None, deadline: float | None = None,
+           max_generations: int | None = None, max_evaluations: int | None = None,
+           should_stop=None, on_progress=None, scale: float = 1.0) -> EAResult:
+    """
+    Run Algorithm 1 from ``initial_population`` until a stop condition.
+
+    Fitness comes from ``surrogate`` (a :class:`~wism_planner.surrogate.TourEstimator`,
+    the fast path: whole generations in numba) or from ``evaluate`` (a function from
+    one sequence to its cost; the stop conditions are checked between calls).
+
+    :param deadline: ``time.perf_counter()`` value at which to stop, or None.
+    :param max_generations: stop after this many generations, or None.
+    :param max_evaluations: stop once this many offspring were evaluated, or None.
+    :param should_stop: polled between chunks of about 5 ms of work; True stops.
+    :param on_progress: called with a :class:`Progress` on every improvement.
+    :param scale: multiplies the surrogate's unit-radius estimates (the turning radius).
+    :raises ValueError: if no stop condition is given or the inputs are inconsistent.
+    """
+    t0 = time.perf_counter()
+
+    def interrupted():
+        return (should_stop is not None and should_stop()) or \
+            (deadline is not None and time.perf_counter() >= deadline)
+
+    if (surrogate is None) == (evaluate is None):
+        raise ValueError('give exactly one of surrogate and evaluate')
+    if deadline is None and max_generations is None and max_evaluations is None \
+            and should_stop is None:
+        raise ValueError('evolve needs a deadline, a generation or evaluation cap, or '
+                         'should_stop')
+    population = np.array(initial_population, dtype=np.int64)
+    size, n = population.shape
+    if size != parameters.population_size:
+        raise ValueError(f'the initial population has {size} rows; population_size is '
+                         f'{parameters.population_size}')
+    state = seed_state(seed)
+    settings = np.array([parameters.tournament_size, parameters.elite_size], dtype=np.int64)
+    p_m = float(parameters.mutation_probability)
+    offspring = np.empty_like(population)
+    offspring_fitness = np.empty(size)
+    used = np.zeros(n, dtype=np.bool_)
+    if surrogate is not None:
+        pts, model, cache, work = surrogate.kernel_arguments()
+        fitness = np.array([sequence_estimate(pts, row, model, cache, work)
+                            for row in population])
+    else:
+        fitness = np.full(size, np.inf)
+        for i in range(size):
+            if i > 0 and interrupted():
+                break
+            fitness[i] = evaluate(population[i])
+    evaluations = int(np.count_nonzero(np.isfinite(fitness))) if surrogate is None else size
+    first = int(np.argmin(fitness))
+    best = population[first].copy()
+    best_value = np.array([fitness[first]])
+    generations = 0
+    chunk = 1
+    stop_reason = 'generations'
+
+    def report():
+        if on_progress is not None:
+            on_progress(Progress(time.perf_counter() - t0, generations, evaluations,
+                                 float(best_value[0]) * scale))
+
+    report()
+    while True:
+        if should_stop is not None and should_stop():
+            stop_reason = 'cancelled'
+            break
+        if deadline is not None and time.perf_counter() >= deadline:
+            stop_reason = 'time_limit'
+            break
+        if max_generations is not None and generations >= max_generations:
+            stop_reason = 'generations'
+            break
+        if max_evaluations is not None and evaluations >= max_evaluations:
+            stop_reason = 'evaluations'
+            break
+        todo = chunk
+        if max_generations is not None:
+            todo = min(todo, max_generations - generations)
+        if max_evaluations is not None:
+            todo = min(todo, -(-(max_evaluations - evaluations) // size))
+        t_chunk = time.perf_counter()
+        if surrogate is not None:
+            improvements = _surrogate_generations(
+                population, fitness, offspring, offspring_fitness, settings, p_m, state,
+                used, best, best_value, todo, pts, model, cache, work)
+        else:
+            # Slow evaluators are checked between individuals; an interrupted
+            # generation is dropped.
+            _breed(population, fitness, offspring, parameters.tournament_size, p_m, state,
+                   used)
+            for c in range(size):
+                if interrupted():
+                    break
+                offspring_fitness[c] = evaluate(offspring[c])
+            else:
+                c = size
+            if c < size:
+                evaluations += c
+                continue
+            improvements = int(_select(population, fitness, offspring, offspring_fitness,
+                                       parameters.elite_size, best, best_value))
+        generations += todo
+        evaluations += todo * size
+        if improvements:
+            report()
+        spent = time.perf_counter() - t_chunk
+        if surrogate is not None:
+            # Size the next call to about _CHUNK_SECONDS, growing at most 2x per call.
+            per_generation = max(spent / todo, 1e-7)
+            chunk = max(1, min(2 * todo, int(_CHUNK_SECONDS / per_generation)))
+    return EAResult(sequence=best.copy(), estimate=float(best_value[0]) * scale,
+                    generations=generations, evaluations=evaluations,
+                    elapsed=time.perf_counter() - t0, stop_reason=stop_reason,
+                    final_population=population.copy(), final_fitness=fitness * scale)
+
+
+def random_population(n: int, size: int, seed) -> np.ndarray:
+    """``size`` uniformly random permutations of range(n)."""
+    rng = np.random.default_rng(seed)
+    return np.stack([rng.permutation(n) for _ in range(size)]) if n else \
+        np.zeros((size, 0), dtype=np.int64)
