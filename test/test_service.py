@@ -1,0 +1,233 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from wism_planner.instances import random_instance
+from wism_planner.service import (check_parameters, coerce_parameter, PARAMETERS,
+                                  PlanningService)
+
+
+class Recorder:
+    """Collects what the service reports, with the time of each report."""
+
+    def __init__(self):
+        self.results = []
+        self.progress = []
+        self.logs = []
+        self.done = threading.Event()
+
+    def on_result(self, request, tour):
+        self.results.append((time.perf_counter(), request, tour))
+        self.done.set()
+
+    def on_progress(self, request, cost):
+        self.progress.append((time.perf_counter(), cost))
+
+    def on_log(self, level, message):
+        self.logs.append((level, message))
+
+
+@pytest.fixture
+def service():
+    made = []
+
+    def make(parameters=None, warm_up=False):
+        recorder = Recorder()
+        svc = PlanningService(parameters, on_result=recorder.on_result,
+                              on_progress=recorder.on_progress, on_log=recorder.on_log,
+                              warm_up=warm_up)
+        svc.start()
+        made.append(svc)
+        return svc, recorder
+
+    yield make
+    for svc in made:
+        svc.shutdown()
+
+
+def wait_idle(svc, timeout=30.0):
+    deadline = time.perf_counter() + timeout
+    while svc.busy and time.perf_counter() < deadline:
+        time.sleep(0.005)
+    assert not svc.busy
+
+
+def test_parameters_are_coerced_and_validated():
+    """Integers pass as doubles; wrong types, ranges, choices and pairs are rejected."""
+    assert coerce_parameter('time_limit', 5) == 5.0
+    assert isinstance(coerce_parameter('time_limit', 5), float)
+    for name, value in [('time_limit', 'fast'), ('time_limit', -1.0), ('time_limit', True),
+                        ('population_size', 10.5), ('method', 'genetic'),
+                        ('mutation_probability', 1.5), ('seed', -2), ('nonsense', 1)]:
+        with pytest.raises(ValueError):
+            coerce_parameter(name, value)
+    with pytest.raises(ValueError, match='elite_size'):
+        check_parameters({'population_size': 10, 'elite_size': 10})
+    defaults = check_parameters({})
+    assert defaults == {name: spec.default for name, spec in PARAMETERS.items()}
+
+
+def test_read_only_and_invalid_changes_leave_the_parameters_unchanged(service):
+    """A rejected change reports its reason and changes nothing."""
+    svc, _ = service()
+    before = svc.parameters
+    with pytest.raises(ValueError, match='read-only'):
+        svc.set_parameters({'model_path': '/tmp/other.npz'})
+    with pytest.raises(ValueError, match='tournament_size'):
+        svc.set_parameters({'tournament_size': 500})
+    assert svc.parameters == before
+    assert svc.set_parameters({'time_limit': 2})['time_limit'] == 2.0
+
+
+def test_a_target_set_is_planned_and_reported(service):
+    """One result with progress before it; costs are finite and the log has two lines."""
+    svc, recorder = service({'time_limit': 0.5, 'seed': 1})
+    points = random_instance(30, 1.0, seed=1)
+    assert svc.submit(points, 'odom') == 'queued'
+    assert recorder.done.wait(30.0)
+    wait_idle(svc)
+    (_, request, tour), = recorder.results
+    assert request.frame_id == 'odom' and sorted(tour.sequence) == list(range(30))
+    assert recorder.progress and all(np.isfinite(c) for _, c in recorder.progress)
+    infos = [m for level, m in recorder.logs if level == 'info']
+    assert any(m.startswith('planning 30 targets') for m in infos)
+    assert any(m.startswith('planned 30 targets: cost') for m in infos)
+
+
+def test_an_empty_frame_falls_back_to_the_frame_parameter(service):
+    """Messages with an empty frame_id get the frame_id parameter."""
+    svc, recorder = service({'time_limit': 0.2, 'frame_id': 'world'})
+    svc.submit(random_instance(5, 1.0, seed=2), '')
+    assert recorder.done.wait(30.0)
+    assert recorder.results[0][1].frame_id == 'world'
+
+
+def test_identical_sets_do_not_restart_the_planner(service):
+    """Repeats of the set being planned or last planned are ignored; changes are not."""
+    svc, recorder = service({'time_limit': 0.3, 'seed': 1})
+    points = random_instance(20, 1.0, seed=3)
+    assert svc.submit(points, 'map') == 'queued'
+    assert svc.submit(points.copy(), 'map') == 'duplicate'
+    wait_idle(svc)
+    assert svc.submit(points, 'map') == 'duplicate'
+    assert svc.submit(points, 'odom') == 'queued'
+    wait_idle(svc)
+    svc.set_parameters({'time_limit': 0.25})
+    assert svc.submit(points, 'odom') == 'queued'
+    wait_idle(svc)
+    assert len(recorder.results) == 3
+
+
+def test_a_new_set_preempts_the_running_plan(service):
+    """The running plan stops promptly and only the newest set is answered."""
+    svc, recorder = service({'time_limit': 20.0, 'seed': 1})
+    first = random_instance(100, 1.0, seed=4)
+    second = random_instance(40, 1.0, seed=5)
+    svc.submit(first, 'map')
+    time.sleep(0.5)
+    assert svc.busy
+    svc.set_parameters({'time_limit': 0.5})
+    t0 = time.perf_counter()
+    svc.submit(second, 'map')
+    assert recorder.done.wait(30.0)
+    (t_result, request, tour), = recorder.results
+    assert len(tour.sequence) == 40
+    # The second plan had its whole 0.5 s: the first one let go quickly.
+    assert t_result - t0 < 0.5 + 1.0
+    assert svc.cancelled == 1
+    assert any('cancelled' in m for _, m in recorder.logs)
+
+
+def test_many_rapid_requests_only_the_last_is_answered(service):
+    """A burst of different sets yields one result, for the last set."""
+    svc, recorder = service({'time_limit': 0.4, 'seed': 1})
+    sets = [random_instance(10 + k, 1.0, seed=k) for k in range(12)]
+    for points in sets:
+        svc.submit(points, 'map')
+    wait_idle(svc)
+    assert len(recorder.results[-1][2].sequence) == len(sets[-1])
+    assert len(recorder.results) <= 2  # the first may finish before the burst arrives
+
+
+def test_cancel_stops_without_publishing(service):
+    """~/cancel ends the run within a fraction of a second; nothing is delivered."""
+    svc, recorder = service({'time_limit': 30.0})
+    svc.submit(random_instance(100, 1.0, seed=6), 'map')
+    time.sleep(0.4)
+    t0 = time.perf_counter()
+    assert svc.cancel()
+    wait_idle(svc)
+    assert time.perf_counter() - t0 < 1.0
+    assert recorder.results == []
+    assert not svc.cancel()
+
+
+def test_bad_input_is_rejected_once_and_the_service_keeps_working(service):
+    """Empty and non-finite sets are logged as errors; the next good set is planned."""
+    svc, recorder = service({'time_limit': 0.3})
+    assert svc.submit(np.zeros((0, 2)), 'map').startswith('rejected')
+    bad = random_instance(6, 1.0, seed=7)
+    bad[2, 0] = np.nan
+    assert 'point 2' in svc.submit(bad, 'map')
+    errors = [m for level, m in recorder.logs if level == 'error']
+    assert len(errors) == 2
+    svc.submit(random_instance(6, 1.0, seed=7), 'map')
+    assert recorder.done.wait(30.0)
+
+
+def test_duplicates_are_merged_with_a_warning_and_small_sets_are_exact(service):
+    """Duplicate targets warn; one to three targets are planned without the EA."""
+    svc, recorder = service({'time_limit': 0.5})
+    svc.submit(np.array([[0.0, 0.0], [3.0, 1.0], [0.0, 0.0]]), 'map')
+    assert recorder.done.wait(30.0)
+    tour = recorder.results[0][2]
+    assert tour.generations == 0 and sorted(tour.sequence) == [0, 1, 2]
+    assert any(level == 'warning' and 'duplicates' in m for level, m in recorder.logs)
+
+
+def test_tight_budgets_warn_and_still_plan(service):
+    """Too many targets for the budget: a warning, then a tour."""
+    svc, recorder = service({'time_limit': 0.5})
+    svc.submit(random_instance(200, 1.0, seed=8), 'map')
+    assert recorder.done.wait(30.0)
+    assert any(level == 'warning' and 'tight budget' in m for level, m in recorder.logs)
+
+
+def test_cost_stream_is_rate_limited(service):
+    """At most cost_rate progress reports per second."""
+    svc, recorder = service({'time_limit': 1.5, 'cost_rate': 4.0, 'seed': 2})
+    svc.submit(random_instance(100, 1.0, seed=9), 'map')
+    assert recorder.done.wait(30.0)
+    times = [t for t, _ in recorder.progress]
+    assert 1 <= len(times) <= 1.5 * 4 + 1
+    assert all(b - a >= 0.25 - 1e-3 for a, b in zip(times, times[1:]))
+
+
+def test_requests_during_warm_up_are_queued_and_shutdown_joins(service):
+    """A set sent before the kernels are ready is planned after; no thread survives."""
+    before = threading.active_count()
+    svc, recorder = service({'time_limit': 0.3}, warm_up=True)
+    svc.submit(random_instance(8, 1.0, seed=10), 'map')
+    assert recorder.done.wait(60.0)
+    assert svc.ready
+    assert any(m.startswith('ready') for _, m in recorder.logs)
+    svc.shutdown()
+    assert threading.active_count() == before
+    assert svc.submit(random_instance(8, 1.0, seed=11), 'map').startswith('rejected')

@@ -1,0 +1,187 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The ROS 2 node: target sets in, Dubins tours out.
+
+A thin layer over :class:`wism_planner.service.PlanningService`: it declares the
+parameters, converts messages with :mod:`msg_adapters` and publishes what the
+service reports.  Subscribes ``targets`` (geometry_msgs/PoseArray) and
+``targets_polygon`` (geometry_msgs/PolygonStamped); publishes ``path``
+(nav_msgs/Path) and ``waypoints`` (geometry_msgs/PoseArray), both latched, and
+``best_cost`` (std_msgs/Float64); serves ``~/cancel`` (std_srvs/Trigger).
+"""
+
+from geometry_msgs.msg import PolygonStamped, PoseArray
+from msg_adapters import (polygon_to_points, pose_array_to_points, poses_to_path,
+                          rclpy_message_types, waypoints_to_pose_array)
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64, Header
+from std_srvs.srv import Trigger
+
+from .service import PARAMETERS, PlanningService
+
+# Latched outputs: late subscribers get the last tour (nav2 map_server's profile).
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Inputs: reliable and volatile, which matches `ros2 topic pub`.
+TARGETS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
+
+def _descriptor(name, spec):
+    descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+    if spec.kind is float:
+        # Dynamic typing lets `time_limit: 5` through at start-up; the pre-set callback
+        # turns integers into doubles and the service validates every value.
+        descriptor.dynamic_typing = True
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    elif spec.kind is int:
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
+                                                 to_value=int(spec.high), step=1)]
+    if spec.choices:
+        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
+    return descriptor
+
+
+class WismPlannerNode(Node):
+    """Plans a Dubins tour for every new target set; see the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__('wism_planner', **kwargs)
+        self._types = rclpy_message_types()
+        values = {}
+        for name, spec in PARAMETERS.items():
+            value = self.declare_parameter(name, spec.default, _descriptor(name, spec)).value
+            if spec.kind is float and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+                self.set_parameters([Parameter(name, Parameter.Type.DOUBLE, value)])
+            values[name] = value
+        self._path_publisher = self.create_publisher(Path, 'path', LATCHED)
+        self._waypoints_publisher = self.create_publisher(PoseArray, 'waypoints', LATCHED)
+        self._cost_publisher = self.create_publisher(Float64, 'best_cost', 10)
+        self._service = PlanningService(values, on_result=self._publish_tour,
+                                        on_progress=self._publish_cost, on_log=self._log)
+        self.add_pre_set_parameters_callback(self._integers_to_doubles)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.create_subscription(PoseArray, 'targets', self._on_pose_array, TARGETS_QOS)
+        self.create_subscription(PolygonStamped, 'targets_polygon', self._on_polygon,
+                                 TARGETS_QOS)
+        self.create_service(Trigger, '~/cancel', self._on_cancel)
+        self._service.start()
+        self.get_logger().info('loading the planner kernels (numba) in the background; '
+                               'target sets that arrive meanwhile are queued')
+
+    # Parameters.
+
+    def _integers_to_doubles(self, parameters):
+        converted = []
+        for parameter in parameters:
+            spec = PARAMETERS.get(parameter.name)
+            if spec is not None and spec.kind is float and \
+                    parameter.type_ == Parameter.Type.INTEGER:
+                parameter = Parameter(parameter.name, Parameter.Type.DOUBLE,
+                                      float(parameter.value))
+            converted.append(parameter)
+        return converted
+
+    def _validate_parameters(self, parameters):
+        try:
+            self._service.check_parameters({p.name: p.value for p in parameters
+                                            if p.name in PARAMETERS})
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters):
+        values = {p.name: p.value for p in parameters if p.name in PARAMETERS}
+        if values:
+            self._service.set_parameters(values)
+            self.get_logger().info('parameters for the next run: ' + ', '.join(
+                f'{name} = {value!r}' for name, value in sorted(values.items())))
+
+    # Inputs.
+
+    def _on_pose_array(self, msg):
+        points, frame_id = pose_array_to_points(msg)
+        self._service.submit(points, frame_id)
+
+    def _on_polygon(self, msg):
+        points, frame_id = polygon_to_points(msg)
+        self._service.submit(points, frame_id)
+
+    def _on_cancel(self, request, response):
+        response.success = self._service.cancel()
+        response.message = 'cancelled the running plan' if response.success else \
+            'nothing to cancel'
+        return response
+
+    # Outputs (called from the planning thread).
+
+    def _header(self, frame_id):
+        return Header(stamp=self.get_clock().now().to_msg(), frame_id=frame_id)
+
+    def _publish_cost(self, request, cost):
+        if self.context.ok():
+            self._cost_publisher.publish(Float64(data=float(cost)))
+
+    def _publish_tour(self, request, tour):
+        if not self.context.ok():
+            return
+        header = self._header(request.frame_id)
+        poses = tour.sample(request.parameters['path_resolution'])
+        self._path_publisher.publish(poses_to_path(poses, header, self._types))
+        self._waypoints_publisher.publish(waypoints_to_pose_array(
+            tour.points[tour.sequence], tour.headings, header, self._types))
+        self._cost_publisher.publish(Float64(data=float(tour.cost)))
+
+    def _log(self, level, message):
+        logger = self.get_logger()
+        {'info': logger.info, 'warning': logger.warning, 'error': logger.error}[level](message)
+
+    def shutdown(self) -> None:
+        """Cancel the running plan and join the planning thread."""
+        self._service.shutdown()
+
+
+def main(args=None) -> None:
+    """Run the node until Ctrl-C or an external shutdown."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = WismPlannerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,361 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The planning service behind the ROS node, free of ROS.
+
+It owns one worker thread and a one-slot "latest request" holder: a new target set
+replaces any waiting one and cancels the running plan (nothing is delivered for a
+cancelled plan); a set identical to the one being planned or last planned (same
+frame, points and parameters) is ignored, so a topic republished at 1 Hz does not
+restart the planner.  Parameters are validated here, one by one and together, and
+apply to the next run.  Results, progress (rate-limited) and log lines go to
+callbacks; the ROS node turns them into messages.
+"""
+
+from dataclasses import dataclass
+import math
+import threading
+import time
+
+import numpy as np
+
+from .dtp import check_points
+from .ea import EAParameters
+from .solver import EA_METHODS, METHODS, plan_tour
+
+# Fewer seconds per target than this in the budget earns a warning (the tour is still
+# planned): the final headings alone need about 4 ms per target.
+_SECONDS_PER_TARGET = 0.01
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One planner parameter: default, type, description, range, choices."""
+
+    default: object
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple = ()
+    read_only: bool = False
+
+    @property
+    def kind(self) -> type:
+        """Return the parameter's Python type (float, int, str)."""
+        return type(self.default)
+
+
+PARAMETERS = {
+    'time_limit': ParameterSpec(5.0, 'Total planning budget from receipt to publication [s]',
+                                0.01, 3600.0),
+    'turning_radius': ParameterSpec(1.0, 'Minimum turning radius of the vehicle [m]',
+                                    1e-6, 1e6),
+    'path_resolution': ParameterSpec(0.1, 'Spacing of the poses of the published path [m]',
+                                     1e-4, 1e4),
+    'frame_id': ParameterSpec('map', 'Frame of the outputs when the input header has none'),
+    'cost_rate': ParameterSpec(10.0, 'Most best_cost messages per second while planning '
+                                     '[Hz]; 0 publishes only the final cost', 0.0, 1000.0),
+    'population_size': ParameterSpec(100, 'EA population size N', 2, 100000),
+    'tournament_size': ParameterSpec(3, 'EA tournament size t (<= population_size)', 1, 100000),
+    'mutation_probability': ParameterSpec(0.8, 'EA probability of mutation instead of '
+                                               'crossover p_m', 0.0, 1.0),
+    'elite_size': ParameterSpec(20, 'EA elite size e (< population_size)', 0, 99999),
+    'k_max': ParameterSpec(1024, 'Finest heading resolution of the final IRIS', 1, 1 << 20),
+    'method': ParameterSpec('wism-ea', 'Planner: ' + ', '.join(METHODS), choices=METHODS),
+    'seed': ParameterSpec(-1, 'Random seed; -1 draws a fresh one per run', -1, 2**31 - 1),
+    'model_path': ParameterSpec('', 'Surrogate model file (.npz); empty: the shipped model',
+                                read_only=True),
+}
+
+
+def coerce_parameter(name: str, value):
+    """
+    Return ``value`` as parameter ``name``'s type, or raise ValueError with the reason.
+
+    Integers are accepted for floating-point parameters (``time_limit 5``).
+    """
+    spec = PARAMETERS.get(name)
+    if spec is None:
+        raise ValueError(f'unknown parameter {name!r}')
+    if spec.kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f'{name} must be a number; got {value!r}')
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f'{name} must be finite; got {value!r}')
+    elif spec.kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f'{name} must be an integer; got {value!r}')
+    elif not isinstance(value, str):
+        raise ValueError(f'{name} must be a string; got {value!r}')
+    if spec.low is not None and not spec.low <= value <= spec.high:
+        raise ValueError(f'{name} must be in [{spec.low:g}, {spec.high:g}]; got {value!r}')
+    if spec.choices and value not in spec.choices:
+        raise ValueError(f'{name} must be one of {", ".join(spec.choices)}; got {value!r}')
+    return value
+
+
+def check_parameters(values: dict) -> dict:
+    """
+    Return a complete, validated parameter set: defaults updated with ``values``.
+
+    :raises ValueError: naming the first invalid parameter or inconsistent pair.
+    """
+    merged = {name: spec.default for name, spec in PARAMETERS.items()}
+    for name, value in values.items():
+        merged[name] = coerce_parameter(name, value)
+    try:
+        EAParameters(population_size=merged['population_size'],
+                     tournament_size=merged['tournament_size'],
+                     mutation_probability=merged['mutation_probability'],
+                     elite_size=merged['elite_size'])
+    except ValueError as error:
+        raise ValueError(str(error)) from None
+    return merged
+
+
+@dataclass(frozen=True)
+class PlanRequest:
+    """A target set to plan: (n, 2) points in metres, its frame and the parameters."""
+
+    points: np.ndarray
+    frame_id: str
+    parameters: dict
+    received: float
+
+    def key(self) -> tuple:
+        """Return what makes two requests the same plan."""
+        return (self.frame_id, self.points.shape, self.points.tobytes(),
+                tuple(sorted(self.parameters.items())))
+
+
+class PlanningService:
+    """
+    Plans target sets on one worker thread; the newest request preempts the others.
+
+    :param parameters: initial parameter values (validated; defaults for the rest).
+    :param on_result: called as ``on_result(request, tour)`` for every finished plan.
+    :param on_progress: called as ``on_progress(request, best_estimate)`` at most
+        ``cost_rate`` times per second while the EA improves.
+    :param on_log: called as ``on_log(level, message)``, level 'info', 'warning' or
+        'error'.
+    :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
+        before the first real request (which waits for it, queued).
+    """
+
+    def __init__(self, parameters: dict | None = None, *, on_result=None, on_progress=None,
+                 on_log=None, warm_up: bool = True):
+        self._parameters = check_parameters(parameters or {})
+        self._on_result = on_result or (lambda request, tour: None)
+        self._on_progress = on_progress or (lambda request, cost: None)
+        self._on_log = on_log or (lambda level, message: None)
+        self._warm_up = warm_up
+        self._lock = threading.Condition()
+        self._pending = None
+        self._current = None
+        self._last_key = None
+        self._cancel = threading.Event()
+        self._stopping = False
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=self._run, name='wism_planner', daemon=True)
+        self.completed = 0
+        self.cancelled = 0
+
+    # The caller's side (the ROS executor's threads).
+
+    def start(self) -> None:
+        """Start the worker thread (warm-up first)."""
+        self._thread.start()
+
+    @property
+    def ready(self) -> bool:
+        """Return True once the warm-up is done."""
+        return self._ready.is_set()
+
+    @property
+    def busy(self) -> bool:
+        """Return True while a plan runs or waits."""
+        with self._lock:
+            return self._current is not None or self._pending is not None
+
+    @property
+    def parameters(self) -> dict:
+        """Return a copy of the parameters the next run will use."""
+        with self._lock:
+            return dict(self._parameters)
+
+    def set_parameters(self, values: dict) -> dict:
+        """
+        Validate ``values`` against the current set and apply them to the next run.
+
+        :raises ValueError: with the reason; nothing changes then.
+        """
+        with self._lock:
+            for name in values:
+                if name in PARAMETERS and PARAMETERS[name].read_only and \
+                        values[name] != self._parameters[name]:
+                    raise ValueError(f'{name} is read-only')
+            merged = check_parameters({**self._parameters, **values})
+            self._parameters = merged
+            return dict(merged)
+
+    def check_parameters(self, values: dict) -> None:
+        """Raise ValueError if applying ``values`` would give an invalid set."""
+        with self._lock:
+            for name in values:
+                if name in PARAMETERS and PARAMETERS[name].read_only and \
+                        values[name] != self._parameters[name]:
+                    raise ValueError(f'{name} is read-only')
+            check_parameters({**self._parameters, **values})
+
+    def submit(self, points, frame_id: str = '') -> str:
+        """
+        Queue a target set; returns 'queued', 'duplicate' or 'rejected: <reason>'.
+
+        Rejected sets (empty, NaN/inf) are logged once and change nothing.
+        """
+        try:
+            pts = check_points(points)
+        except ValueError as error:
+            self._on_log('error', f'target set rejected: {error}')
+            return f'rejected: {error}'
+        with self._lock:
+            if self._stopping:
+                return 'rejected: shutting down'
+            frame = frame_id or self._parameters['frame_id']
+            request = PlanRequest(points=pts.copy(), frame_id=frame,
+                                  parameters=dict(self._parameters),
+                                  received=time.perf_counter())
+            key = request.key()
+            if self._pending is not None and self._pending.key() == key:
+                return 'duplicate'
+            if self._pending is None and key == self._last_key:
+                return 'duplicate'
+            self._pending = request
+            if self._current is not None:
+                self._cancel.set()
+            self._lock.notify_all()
+        return 'queued'
+
+    def cancel(self) -> bool:
+        """
+        Stop the running plan and drop a waiting one; True if there was one.
+
+        The cancelled set still counts as the last one planned: republishing it does
+        not restart the planner, a different set (or changed parameters) does.
+        """
+        with self._lock:
+            had = self._current is not None or self._pending is not None
+            self._pending = None
+            if self._current is not None:
+                self._cancel.set()
+        return had
+
+    def shutdown(self, timeout: float = 5.0) -> None:
+        """Cancel everything and join the worker thread."""
+        with self._lock:
+            self._stopping = True
+            self._pending = None
+            self._cancel.set()
+            self._lock.notify_all()
+        if self._thread.is_alive():
+            self._thread.join(timeout)
+
+    # The worker's side.
+
+    def _run(self):
+        if self._warm_up:
+            t0 = time.perf_counter()
+            try:
+                plan_tour(np.random.default_rng(0).uniform(-3, 3, (12, 2)), time_limit=0.2,
+                          seed=0, max_generations=3)
+                self._on_log('info', f'ready (kernels loaded in {time.perf_counter() - t0:.1f} s)')
+            except Exception as error:  # noqa: B902 - the node must survive a broken model
+                self._on_log('error', f'warm-up failed: {error}')
+        self._ready.set()
+        while True:
+            with self._lock:
+                while self._pending is None and not self._stopping:
+                    self._lock.wait()
+                if self._stopping:
+                    return
+                request, self._pending = self._pending, None
+                self._current = request
+                self._last_key = request.key()
+                self._cancel.clear()
+            try:
+                self._plan(request)
+            except Exception as error:  # noqa: B902 - log and keep serving
+                self._on_log('error', f'planning failed: {error}')
+                with self._lock:
+                    self._last_key = None
+            finally:
+                with self._lock:
+                    self._current = None
+
+    def _plan(self, request):
+        p = request.parameters
+        n = len(request.points)
+        budget = p['time_limit'] - (time.perf_counter() - request.received)
+        self._on_log('info', f'planning {n} targets in frame {request.frame_id!r}, budget '
+                             f'{p["time_limit"]:g} s, method {p["method"]}')
+        if n > 3 and p['time_limit'] < _SECONDS_PER_TARGET * n:
+            self._on_log('warning', f'{n} targets in {p["time_limit"]:g} s is a tight budget '
+                                    f'(about {_SECONDS_PER_TARGET * n:g} s or more gives a good '
+                                    'tour); planning anyway')
+        rate = p['cost_rate']
+        last = [-math.inf]
+
+        def on_progress(event):
+            now = time.perf_counter()
+            if rate > 0 and now - last[0] >= 1.0 / rate:
+                last[0] = now
+                self._on_progress(request, event.best_estimate)
+
+        options = {'k_max': p['k_max']}
+        if p['method'] in EA_METHODS:
+            options.update(population_size=p['population_size'],
+                           tournament_size=p['tournament_size'],
+                           mutation_probability=p['mutation_probability'],
+                           elite_size=p['elite_size'])
+            if p['model_path'] and p['method'] in ('wism-ea', 'iwism-ea'):
+                options['model'] = p['model_path']
+        elif p['method'] != 'baseline':
+            options = {}
+        try:
+            tour = plan_tour(request.points, time_limit=max(budget, 1e-3),
+                             turning_radius=p['turning_radius'], method=p['method'],
+                             seed=None if p['seed'] < 0 else p['seed'],
+                             on_progress=on_progress, should_stop=self._cancel.is_set,
+                             **options)
+        except ValueError as error:
+            self._on_log('error', f'target set rejected: {error}')
+            return
+        if self._cancel.is_set():
+            self.cancelled += 1
+            self._on_log('info', f'plan for {n} targets cancelled after '
+                                 f'{time.perf_counter() - request.received:.2f} s')
+            return
+        for duplicate, kept in tour.merged:
+            self._on_log('warning', f'target {duplicate} duplicates target {kept}; '
+                                    'they are visited together')
+        self.completed += 1
+        self._on_result(request, tour)
+        bound = 'no lower bound' if math.isnan(tour.lower_bound) else \
+            f'lower bound {tour.lower_bound:.3f} m, gap {100 * tour.gap:.2f} %'
+        self._on_log('info', f'planned {n} targets: cost {tour.cost:.3f} m, {bound}, '
+                             f'{tour.generations} generations, {tour.evaluations} evaluations, '
+                             f'{time.perf_counter() - request.received:.2f} s')
