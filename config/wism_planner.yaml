@@ -11,6 +11,6 @@ wism_planner:
     mutation_probability: 0.8  # EA mutation probability p_m (paper)
     elite_size: 20             # EA elite size e (paper), < population_size
     k_max: 1024                # finest heading resolution of the final IRIS (paper)
-    method: wism-ea            # wism-ea, iwism-ea, wiris-ea, iris-ea, baseline, aa, sa
+    method: wism-ea            # wism-ea, iwism-ea, mwism-ea, wiris-ea, iris-ea, baseline, aa, sa
     seed: -1                   # -1: a fresh random seed per run
     model_path: ''             # surrogate model (.npz); empty: the shipped model (read-only)

@@ -34,7 +34,7 @@ import numpy as np
 
 from .dtp import check_points
 from .ea import EAParameters
-from .solver import EA_METHODS, METHODS, plan_tour
+from .solver import EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
 # planned): the final headings alone need about 4 ms per target.
@@ -331,7 +331,7 @@ class PlanningService:
                            tournament_size=p['tournament_size'],
                            mutation_probability=p['mutation_probability'],
                            elite_size=p['elite_size'])
-            if p['model_path'] and p['method'] in ('wism-ea', 'iwism-ea'):
+            if p['model_path'] and p['method'] in SURROGATE_METHODS:
                 options['model'] = p['model_path']
         elif p['method'] != 'baseline':
             options = {}

@@ -21,6 +21,8 @@ Methods (``method=``):
 - ``'wism-ea'``: the paper's WiSM-EA: the EA over sequences from random permutations
   with the windowing surrogate as fitness, then IRIS headings for the best sequence;
 - ``'iwism-ea'``: the same, the initial population being the Euclidean TSP tour;
+- ``'mwism-ea'``: beyond the paper: the Euclidean TSP tour and N - 1 random
+  permutations as the initial population;
 - ``'wiris-ea'`` / ``'iris-ea'``: the EA with open-IRIS window costs (k_max 16,
   cached) or closed IRIS per sequence (k_max 16) as fitness;
 - ``'baseline'``: the Euclidean TSP sequence with IRIS headings (defines C_r);
@@ -45,13 +47,15 @@ from .etsp import etsp_sequence
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .windows import WindowedIris
 
-METHODS = ('wism-ea', 'iwism-ea', 'wiris-ea', 'iris-ea', 'baseline', 'aa', 'sa')
-EA_METHODS = ('wism-ea', 'iwism-ea', 'wiris-ea', 'iris-ea')
+METHODS = ('wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea', 'baseline', 'aa', 'sa')
+EA_METHODS = ('wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea')
+SURROGATE_METHODS = ('wism-ea', 'iwism-ea', 'mwism-ea')
 _EA_OPTIONS = {'population_size', 'tournament_size', 'mutation_probability', 'elite_size',
                'k_max', 'final_gap_tolerance', 'max_generations', 'max_evaluations',
                'paper_timing', 'model', 'cache_size', 'fitness_k_max'}
 _OPTIONS = {
-    'wism-ea': _EA_OPTIONS, 'iwism-ea': _EA_OPTIONS, 'wiris-ea': _EA_OPTIONS,
+    'wism-ea': _EA_OPTIONS, 'iwism-ea': _EA_OPTIONS, 'mwism-ea': _EA_OPTIONS,
+    'wiris-ea': _EA_OPTIONS,
     'iris-ea': _EA_OPTIONS, 'baseline': {'k_max', 'final_gap_tolerance'}, 'aa': set(),
     'sa': {'samples'},
 }
@@ -300,6 +304,8 @@ def _run_ea(points, r, method, seed, deadline, limit, on_progress, should_stop, 
         population = np.tile(etsp_sequence(points), (ea.population_size, 1))
     else:
         population = random_population(n, ea.population_size, np.random.default_rng(seeds[0]))
+        if method == 'mwism-ea':
+            population[0] = etsp_sequence(points)
     if paper_timing:
         ea_deadline = deadline
     else:
@@ -313,7 +319,7 @@ def _run_ea(points, r, method, seed, deadline, limit, on_progress, should_stop, 
     common = {'seed': seeds[1], 'deadline': ea_deadline, 'max_generations': max_generations,
               'max_evaluations': max_evaluations, 'should_stop': should_stop,
               'on_progress': on_progress}
-    if method in ('wism-ea', 'iwism-ea'):
+    if method in SURROGATE_METHODS:
         model = options.get('model')
         if model is None or isinstance(model, str):
             model = load_model(model)
