@@ -1,0 +1,83 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Latency of the planning service (what the ROS node wraps), without ROS.
+
+Measures the cold start (service start to 'ready': loading or compiling the kernels),
+then for n = 25 and 100, over ``--repeats`` different target sets: the time from
+``submit`` to the first progress report (the first ``best_cost`` message) and to the
+result (the published path), against the ``time_limit`` budget.  Prints p50 / p95.
+
+`python benchmarks/service.py --time-limit 1.0 --repeats 20`
+"""
+
+import argparse
+import threading
+import time
+
+import numpy as np
+
+from wism_planner.instances import random_instance
+from wism_planner.service import PlanningService
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--n', type=int, nargs='+', default=[25, 100])
+    parser.add_argument('--time-limit', type=float, default=1.0)
+    parser.add_argument('--repeats', type=int, default=20)
+    args = parser.parse_args()
+    marks = {}
+    done = threading.Event()
+
+    def on_progress(request, cost):
+        marks.setdefault('first', time.perf_counter())
+
+    def on_result(request, tour):
+        marks['result'] = time.perf_counter()
+        done.set()
+
+    t0 = time.perf_counter()
+    service = PlanningService({'time_limit': args.time_limit, 'seed': 1},
+                              on_result=on_result, on_progress=on_progress)
+    service.start()
+    while not service.ready:
+        time.sleep(0.001)
+    print(f'cold start (kernels loaded, warm-up plan): {time.perf_counter() - t0:.2f} s')
+    try:
+        for n in args.n:
+            first, result = [], []
+            for k in range(args.repeats):
+                marks.clear()
+                done.clear()
+                points = random_instance(n, 1.0, seed=1000 + k)
+                t_submit = time.perf_counter()
+                service.submit(points, 'map')
+                done.wait(args.time_limit + 30.0)
+                first.append(marks['first'] - t_submit)
+                result.append(marks['result'] - t_submit)
+            f50, f95 = np.percentile(first, [50, 95]) * 1e3
+            r50, r95 = np.percentile(result, [50, 95])
+            print(f'n = {n:3d}: first best_cost p50 {f50:6.1f} ms, p95 {f95:6.1f} ms | path '
+                  f'p50 {r50:.3f} s, p95 {r95:.3f} s, max {max(result):.3f} s '
+                  f'(time_limit {args.time_limit:g} s)', flush=True)
+    finally:
+        service.shutdown()
+
+
+if __name__ == '__main__':
+    main()
