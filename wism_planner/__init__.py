@@ -16,14 +16,17 @@
 """
 wism_planner: shortest curvature-constrained tours for a Dubins vehicle.
 
-The geometric core: Dubins maneuvers (:mod:`wism_planner.dubins`), the Dubins
-Interval Problem lower bound (:mod:`wism_planner.intervals`) and IRIS, the solver
-of the Dubins Touring Problem (:mod:`wism_planner.dtp`).  Nothing here needs ROS.
+The planner :func:`plan_tour` (WiSM-EA and the paper's baselines) returns a
+:class:`Tour`; beneath it the windowing surrogate (:class:`TourEstimator`), the
+Dubins Touring Problem solver IRIS (:func:`solve_dtp`), the Dubins Interval Problem
+bound (:func:`dip_length`) and Dubins maneuvers.  Nothing here needs ROS.
 """
 
 from .dtp import DTPSolution, solve_dtp
 from .dubins import dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver
 from .intervals import dip_length
+from .solver import plan_tour, Tour
+from .surrogate import load_model, ModelFileError, SurrogateModel, TourEstimator
 
 __all__ = [
     'DTPSolution',
@@ -31,6 +34,12 @@ __all__ = [
     'dubins_length',
     'dubins_lengths',
     'dubins_maneuver',
+    'load_model',
+    'ModelFileError',
+    'plan_tour',
     'sample_maneuver',
     'solve_dtp',
+    'SurrogateModel',
+    'Tour',
+    'TourEstimator',
 ]
