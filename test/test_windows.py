@@ -90,3 +90,17 @@ def test_bad_sequences_raise():
         wiris.tour_estimate([0, 1, 2, 3, 3])
     with pytest.raises(ValueError):
         WindowedIris([[0.0, 0.0], [np.nan, 1.0]])
+
+
+def test_wiris_cache_is_bounded():
+    """Beyond max_cached windows the oldest are dropped; estimates do not change."""
+    points = random_instance(12, 1.0, seed=3)
+    small = WindowedIris(points, k_max=8, max_cached=5)
+    full = WindowedIris(points, k_max=8)
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        seq = rng.permutation(12)
+        assert small.tour_estimate(seq) == full.tour_estimate(seq)
+        assert small.cached_windows <= 5
+    with pytest.raises(ValueError):
+        WindowedIris(points, max_cached=0)

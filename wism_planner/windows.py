@@ -81,11 +81,12 @@ class WindowedIris:
     The windowed cost C̃_w of sequences over one target set, by open IRIS per window.
 
     Window costs and their lower bounds are cached by location indices (a window and
-    its reverse share an entry), so re-evaluating similar sequences is cheap.
+    its reverse share an entry), so re-evaluating similar sequences is cheap; beyond
+    ``max_cached`` entries the oldest ones are dropped.
     """
 
     def __init__(self, points, turning_radius: float = 1.0, window_size: int = 3,
-                 k_max: int = 16, gap_tolerance: float = 0.0):
+                 k_max: int = 16, gap_tolerance: float = 0.0, max_cached: int = 1 << 20):
         self.points = check_points(points).copy()
         if len(self.points) < 2:
             raise ValueError('points must hold at least 2 locations')
@@ -94,6 +95,9 @@ class WindowedIris:
         windows([0, 1], self.window_size)  # validates the window size
         self.k_max = k_max
         self.gap_tolerance = gap_tolerance
+        if isinstance(max_cached, bool) or int(max_cached) != max_cached or max_cached < 1:
+            raise ValueError(f'max_cached must be a positive integer; got {max_cached!r}')
+        self.max_cached = int(max_cached)
         self._cache = {}
 
     def window_cost(self, window) -> tuple:
@@ -105,6 +109,9 @@ class WindowedIris:
                                  turning_radius=self.turning_radius, closed=False,
                                  k_max=self.k_max, gap_tolerance=self.gap_tolerance)
             hit = (solution.cost, solution.lower_bound)
+            if len(self._cache) >= self.max_cached:
+                # Dicts keep insertion order: drop the oldest entry.
+                del self._cache[next(iter(self._cache))]
             self._cache[key] = hit
         return hit
 
