@@ -27,8 +27,12 @@ from wism_planner.surrogate import (DEFAULT_MODEL, feature_count, FEATURE_SETS, 
 from wism_planner.windows import WindowedIris, windows
 
 
-def random_model(features='invariant', target='residual', hidden=(16, 16), seed=0):
-    """Return a model with random weights: enough for the kernels' algebraic properties."""
+def random_model(features='invariant', target='residual', hidden=(16, 16, 16), seed=0):
+    """
+    Return a model with random weights: enough for the kernels' algebraic properties.
+
+    As deep as the shipped model, so the kernels compile for one signature only.
+    """
     rng = np.random.default_rng(seed)
     sizes = (feature_count(features, 3), *hidden, 1)
     weights = tuple(rng.normal(scale=0.5, size=(b, a)).astype(np.float32)
@@ -161,7 +165,7 @@ def test_estimator_validates_its_input():
 
 def test_save_load_round_trip_is_bit_exact(tmp_path):
     """Weights, scaling and metadata survive a round trip; predictions are identical."""
-    model = random_model(features='canonical', hidden=(8, 4))
+    model = random_model(features='canonical', hidden=(8, 4, 4))
     model = SurrogateModel(weights=model.weights, biases=model.biases, x_mean=model.x_mean,
                            x_std=model.x_std, y_mean=0.25, y_std=1.5, features='canonical',
                            target='residual', metadata={'note': 'round trip'})
@@ -195,7 +199,7 @@ def test_bad_model_files_raise_clear_errors(tmp_path):
     with np.load(good) as data:
         arrays = dict(data)
     header = json.loads(str(arrays['header']))
-    broken = dict(arrays, weight_1=np.zeros((16, 3), np.float32))
+    broken = dict(arrays, weight_1=np.zeros((16, 3), np.float32))  # layer 1 takes 16 inputs
     np.savez(tmp_path / 'shapes.npz', **broken)
     with pytest.raises(ModelFileError, match='layer 1'):
         load_model(tmp_path / 'shapes.npz')

@@ -75,10 +75,10 @@ def test_tiny_dataset_and_fit_end_to_end(tmp_path):
     assert train_main(['dataset', str(data), '--samples', '200', '--chunk-size', '100',
                        '--workers', '2', '--k-max', '64', '--quiet']) == 0
     model_path = tmp_path / 'model.npz'
-    assert train_main(['fit', str(model_path), '--data', str(data), '--hidden', '16,16',
+    assert train_main(['fit', str(model_path), '--data', str(data), '--hidden', '16,16,16',
                        '--max-epochs', '20', '--batch-size', '32', '--quiet']) == 0
     model = load_model(model_path)
-    assert model.hidden_sizes == (16, 16)
+    assert model.hidden_sizes == (16, 16, 16)
     card = (tmp_path / 'model.json').read_text()
     assert '"validation"' in card and (tmp_path / 'model.md').exists()
     report = json.loads(card)
