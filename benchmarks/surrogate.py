@@ -26,7 +26,8 @@ For each model file (default: the shipped model):
 2. Tour level, on the paper's instances: sequences of mixed quality (random
    permutations, Euclidean tours perturbed by random inversions, and a WiSM-EA
    population) against their closed IRIS cost (k_max 1024, gap 0.1 %): Kendall tau and
-   Spearman rho, overall and on the EA population alone, and estimate / cost.
+   Spearman rho, overall and on the EA population alone, and estimate / cost
+   (``--wiris`` adds the same for near-exact window costs: the windowing's own ceiling).
 3. Speed on one core at n = 100: microseconds per window uncached and cached, tour
    estimates per second with every window cached, and the evaluation rate of the EA.
 
@@ -43,7 +44,7 @@ from wism_planner.ea import EAParameters, evolve, random_population, simple_inve
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
 from wism_planner.surrogate import DEFAULT_MODEL, load_model, TourEstimator
-from wism_planner.windows import windows
+from wism_planner.windows import windows, WindowedIris
 
 
 def ranks(values):
@@ -150,6 +151,9 @@ def main():
     parser.add_argument('--ea-seconds', type=float, default=2.0,
                         help='EA run that provides the EA-population sequences')
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--wiris', action='store_true',
+                        help='also rank the sequences by WIRIS (open IRIS windows, k_max 64): '
+                             'the ceiling of the windowed estimate with near-exact windows')
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     models = [(path, load_model(path)) for path in args.models]
@@ -175,6 +179,14 @@ def main():
         for density, points, sequences, kinds, costs in sets:
             estimates = TourEstimator(points, model).population_estimates(sequences)
             ea = kinds == 'ea'
+            if args.wiris:
+                wiris = WindowedIris(points, k_max=64)
+                exact = np.array([wiris.tour_estimate(s) for s in sequences])
+                print(f'    d = {density:4g}: WIRIS reference: all '
+                      f'{kendall_tau(exact, costs):.3f} / {spearman_rho(exact, costs):.3f} | EA '
+                      f'{kendall_tau(exact[ea], costs[ea]):.3f} / '
+                      f'{spearman_rho(exact[ea], costs[ea]):.3f}; estimate/cost '
+                      f'{np.mean(exact / costs):.4f}')
             print(f'    d = {density:4g}: all {kendall_tau(estimates, costs):.3f} / '
                   f'{spearman_rho(estimates, costs):.3f} | EA '
                   f'{kendall_tau(estimates[ea], costs[ea]):.3f} / '
