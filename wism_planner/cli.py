@@ -173,7 +173,7 @@ def plan_parser() -> argparse.ArgumentParser:
 def plan_main(argv=None) -> int:
     """Entry point of ``wism-plan``; returns the exit code (2 on bad input)."""
     from .progress import ProgressBar
-    from .solver import plan_tour
+    from .solver import plan_tour, warm_up
     from .surrogate import ModelFileError
 
     args = plan_parser().parse_args(argv)
@@ -202,6 +202,8 @@ def plan_main(argv=None) -> int:
         if args.step is not None and not args.step > 0:
             raise ValueError(f'--step must be positive; got {args.step}')
         step = args.step if args.step is not None else 0.1 * args.turning_radius
+        # Kernels compile (first run) or load from numba's cache outside the budget.
+        warm_up(args.method, args.model)
         tour = plan_tour(points, time_limit=args.time_limit, turning_radius=args.turning_radius,
                          method=args.method, seed=args.seed, on_progress=on_progress,
                          **options)

@@ -34,10 +34,10 @@ import numpy as np
 
 from .dtp import check_points
 from .ea import EAParameters
-from .solver import EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS
+from .solver import EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS, warm_up
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
-# planned): the final headings alone need about 4 ms per target.
+# planned): the final headings alone take about 6 ms per target.
 _SECONDS_PER_TARGET = 0.01
 
 
@@ -278,11 +278,10 @@ class PlanningService:
 
     def _run(self):
         if self._warm_up:
-            t0 = time.perf_counter()
             try:
-                plan_tour(np.random.default_rng(0).uniform(-3, 3, (12, 2)), time_limit=0.2,
-                          seed=0, max_generations=3)
-                self._on_log('info', f'ready (kernels loaded in {time.perf_counter() - t0:.1f} s)')
+                seconds = warm_up(self._parameters['method'],
+                                  self._parameters['model_path'] or None)
+                self._on_log('info', f'ready (kernels loaded in {seconds:.1f} s)')
             except Exception as error:  # noqa: B902 - the node must survive a broken model
                 self._on_log('error', f'warm-up failed: {error}')
         self._ready.set()

@@ -61,7 +61,7 @@ _OPTIONS = {
 }
 # Seconds of final IRIS reserved per target when the budget is shared with the EA; the
 # reserve is capped at a quarter of the budget (IRIS is anytime).
-_IRIS_SECONDS_PER_TARGET = 0.004
+_IRIS_SECONDS_PER_TARGET = 0.006
 _IRIS_SHARE = 0.25
 
 
@@ -284,6 +284,26 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
                 generations=int(generations), elapsed=time.perf_counter() - t0, method=method,
                 turning_radius=r, time_limit=limit, stop_reason=stop_reason,
                 parameters=parameters, merged=merged)
+
+
+def warm_up(method: str = 'wism-ea', model=None) -> float:
+    """
+    Compile or load the kernels ``method`` uses, on a tiny instance; returns seconds.
+
+    The first call of a numba kernel in a process compiles it (or loads it from the
+    cache); doing that before the clock of a real plan starts keeps it out of the
+    budget.
+    """
+    t0 = time.perf_counter()
+    points = np.random.default_rng(0).uniform(-3.0, 3.0, (8, 2))
+    options = {'max_generations': 1} if method in EA_METHODS else {}
+    if model is not None and method in SURROGATE_METHODS:
+        options['model'] = model
+    if method in ('aa', 'sa'):
+        plan_tour(points, time_limit=60.0, method=method)
+    else:
+        plan_tour(points, time_limit=60.0, method=method, seed=0, k_max=8, **options)
+    return time.perf_counter() - t0
 
 
 def _run_ea(points, r, method, seed, deadline, limit, on_progress, should_stop, options,
