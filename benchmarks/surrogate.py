@@ -44,7 +44,7 @@ from wism_planner.ea import EAParameters, evolve, random_population, simple_inve
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
 from wism_planner.surrogate import DEFAULT_MODEL, load_model, TourEstimator
-from wism_planner.windows import windows, WindowedIris
+from wism_planner.windows import WindowedIris, windows
 
 
 def ranks(values):

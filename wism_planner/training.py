@@ -371,9 +371,9 @@ def write_model_card(path, report: dict) -> None:
         f'- Validation ({val["samples"]} samples, '
         f'{100 * train["validation_fraction"]:.0f} %): MSE on the standardized target '
         f'{val["mse_standardized_target"]:.3e}; MSE on the standardized cost '
-        f'{val["mse_standardized_cost"]:.3e} (standardized over this data set\'s mix; '
+        f'{val["mse_standardized_cost"]:.3e} (standardized over the mix of this data; '
         'benchmarks/surrogate.py gives the figure on N(0, 1) windows that compares with '
-        'the paper\'s 1.94e-2); mean relative error '
+        'the 1.94e-2 of the paper); mean relative error '
         f'{100 * val["mean_relative_error"]:.2f} %; mean absolute error '
         f'{val["mean_absolute_error"]:.4f} turning radii.',
         '',
