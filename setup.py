@@ -24,7 +24,7 @@ setup(
     install_requires=['setuptools', 'numpy>=1.23', 'numba>=0.57', 'elkai>=2.0', 'matplotlib>=3.5'],
     extras_require={
         'test': [
-            'pytest>=7', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6', 'rosbags>=0.10.8',
+            'pytest>=7', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6', 'rosbags>=0.10.8', 'pyyaml',
             # The linters `colcon test` runs, with the flake8 plugins ament's configuration uses.
             'ament-lint-flake8', 'ament-lint-pep257', 'flake8-quotes', 'flake8-import-order',
             'flake8-docstrings', 'flake8-builtins', 'flake8-comprehensions',

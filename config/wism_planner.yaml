@@ -1,5 +1,5 @@
 # Defaults of every wism_planner parameter (`ros2 param describe /wism_planner <name>`).
-wism_planner:
+/**/wism_planner:   # any namespace (launch argument namespace:=...)
   ros__parameters:
     time_limit: 5.0            # s, total budget from receipt of the targets to the path
     turning_radius: 1.0        # m, minimum turning radius of the vehicle

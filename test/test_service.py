@@ -13,11 +13,13 @@
 # limitations under the License.
 
 
+from pathlib import Path
 import threading
 import time
 
 import numpy as np
 import pytest
+import yaml
 
 from wism_planner.instances import random_instance
 from wism_planner.service import (check_parameters, coerce_parameter, PARAMETERS,
@@ -231,3 +233,13 @@ def test_requests_during_warm_up_are_queued_and_shutdown_joins(service):
     svc.shutdown()
     assert threading.active_count() == before
     assert svc.submit(random_instance(8, 1.0, seed=11), 'map').startswith('rejected')
+
+
+def test_config_file_holds_every_default_with_its_type():
+    """config/wism_planner.yaml lists all parameters, doubles as float literals."""
+    config = Path(__file__).resolve().parent.parent / 'config' / 'wism_planner.yaml'
+    (node,) = yaml.safe_load(config.read_text()).values()
+    values = node['ros__parameters']
+    assert set(values) == set(PARAMETERS)
+    for name, spec in PARAMETERS.items():
+        assert values[name] == spec.default and type(values[name]) is spec.kind, name
