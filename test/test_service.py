@@ -19,11 +19,11 @@ import time
 
 import numpy as np
 import pytest
-import yaml
 
 from wism_planner.instances import random_instance
 from wism_planner.service import (check_parameters, coerce_parameter, PARAMETERS,
                                   PlanningService)
+import yaml
 
 
 class Recorder:
