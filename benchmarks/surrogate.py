@@ -24,10 +24,12 @@ For each model file (default: the shipped model):
    near-optimal Euclidean tours): MSE on the standardized cost (the paper: 1.94e-2),
    mean relative error, mean estimate / label.
 2. Tour level, on the paper's instances: sequences of mixed quality (random
-   permutations, Euclidean tours perturbed by random inversions, and a WiSM-EA
+   permutations, Euclidean tours perturbed by random inversions, WiSM-EA populations
+   after 10, 100 and 1000 generations and at the end of a run, and that converged final
    population) against their closed IRIS cost (k_max 1024, gap 0.1 %): Kendall tau and
-   Spearman rho, overall and on the EA population alone, and estimate / cost
-   (``--wiris`` adds the same for near-exact window costs: the windowing's own ceiling).
+   Spearman rho, overall, on the EA stages and within the final population, and
+   estimate / cost (``--wiris`` adds the same for near-exact window costs: the
+   windowing's own ceiling).
 3. Speed on one core at n = 100: microseconds per window uncached and cached, tour
    estimates per second with every window cached, and the evaluation rate of the EA.
 
@@ -110,13 +112,19 @@ def tour_sets(count, rng, model, seconds):
         for k in range(count):
             sequences.append(perturbed(tour, 1 + k % 10, rng))
             kinds.append('perturbed')
-        estimator = TourEstimator(points, model)
-        result = evolve(random_population(100, 100, rng), EAParameters(), surrogate=estimator,
-                        seed=int(rng.integers(1 << 31)), deadline=time.perf_counter() + seconds)
-        unique = np.unique(result.final_population, axis=0)
-        for seq in unique[rng.permutation(len(unique))[:count]]:
-            sequences.append(seq)
-            kinds.append('ea')
+        # EA populations at four stages of one run (the same seed, stopped after more and
+        # more generations, the last one by the clock), then its converged final population.
+        initial = random_population(100, 100, rng)
+        seed = int(rng.integers(1 << 31))
+        for stage, generations in enumerate((10, 100, 1000, None)):
+            result = evolve(initial, EAParameters(), surrogate=TourEstimator(points, model),
+                            seed=seed, max_generations=generations,
+                            deadline=time.perf_counter() + seconds)
+            unique = np.unique(result.final_population, axis=0)
+            take = count // 4 if generations is not None else count
+            for seq in unique[rng.permutation(len(unique))[:take]]:
+                sequences.append(seq)
+                kinds.append('ea' if generations is not None else 'final')
         costs = np.array([solve_dtp(points, s, gap_tolerance=1e-3).cost for s in sequences])
         out.append((density, points, np.array(sequences), np.array(kinds), costs))
     return out
@@ -172,27 +180,25 @@ def main():
             ratio = np.mean(predicted / labels)
             print(f'    {name:>14}: {mse:9.3e} | {100 * relative:6.2f} % | {ratio:.4f}')
     print('\ntour level (closed IRIS cost, n = 100): Kendall tau / Spearman rho, all | '
-          'EA population; mean estimate/cost')
+          'EA stages | Kendall tau in the final population; mean estimate/cost')
     for path, model in models:
         print(f'  {path}')
         sets = tour_sets(args.sequences, rng, model, args.ea_seconds)
         for density, points, sequences, kinds, costs in sets:
             estimates = TourEstimator(points, model).population_estimates(sequences)
             ea = kinds == 'ea'
+            final = kinds == 'final'
+            rows = [('model', estimates)]
             if args.wiris:
                 wiris = WindowedIris(points, k_max=64)
-                exact = np.array([wiris.tour_estimate(s) for s in sequences])
-                print(f'    d = {density:4g}: WIRIS reference: all '
-                      f'{kendall_tau(exact, costs):.3f} / {spearman_rho(exact, costs):.3f} | EA '
-                      f'{kendall_tau(exact[ea], costs[ea]):.3f} / '
-                      f'{spearman_rho(exact[ea], costs[ea]):.3f}; estimate/cost '
-                      f'{np.mean(exact / costs):.4f}')
-            print(f'    d = {density:4g}: all {kendall_tau(estimates, costs):.3f} / '
-                  f'{spearman_rho(estimates, costs):.3f} | EA '
-                  f'{kendall_tau(estimates[ea], costs[ea]):.3f} / '
-                  f'{spearman_rho(estimates[ea], costs[ea]):.3f}; estimate/cost '
-                  f'{np.mean(estimates / costs):.4f} ({len(costs)} sequences, '
-                  f'{np.count_nonzero(ea)} from the EA)')
+                rows.append(('WIRIS', np.array([wiris.tour_estimate(s) for s in sequences])))
+            for name, values in rows:
+                print(f'    d = {density:4g} {name:>5}: all {kendall_tau(values, costs):.3f} / '
+                      f'{spearman_rho(values, costs):.3f} | EA stages '
+                      f'{kendall_tau(values[ea], costs[ea]):.3f} / '
+                      f'{spearman_rho(values[ea], costs[ea]):.3f} | final population '
+                      f'{kendall_tau(values[final], costs[final]):.3f}; estimate/cost '
+                      f'{np.mean(values / costs):.4f} ({len(costs)} sequences)')
     print('\nspeed (one core, n = 100): us/window uncached | us/window cached | '
           'cached tours/s | EA evaluations/s')
     for path, model in models:
