@@ -18,6 +18,8 @@ import json
 import math
 import subprocess
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -100,6 +102,24 @@ def test_etsp_sequence_has_no_improving_two_opt_move(density):
     near = np.abs(np.subtract.outer(np.arange(80), np.arange(80))) % 79 <= 1
     gain[near] = 0.0  # the same or adjacent legs: not a move
     assert gain.max() <= 1e-6 * leg.sum()
+
+
+def test_lkh_leaves_other_threads_running():
+    """LKH runs outside the interpreter: a ROS executor thread is not frozen meanwhile."""
+    points = random_instance(400, 1.0, seed=7)
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (etsp_sequence(points), done.set()))
+    worker.start()
+    gaps = []
+    last = time.perf_counter()
+    while not done.is_set():
+        time.sleep(0.005)
+        now = time.perf_counter()
+        gaps.append(now - last)
+        last = now
+    worker.join()
+    # In-process, elkai held the GIL for the whole solve (about 1.5 s here).
+    assert max(gaps) < 0.5
 
 
 def test_cli_solves_and_writes_outputs(tmp_path, capsys):

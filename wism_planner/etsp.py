@@ -15,11 +15,25 @@
 
 """Near-optimal Euclidean TSP tours (the paper's decoupled baseline sequence), via LKH."""
 
+import importlib.util
+import io
+import subprocess
+import sys
+
 import numpy as np
 
 
 # LKH works on integer weights: matrices are scaled so the largest finite entry is this.
 _LKH_SCALE = 1e7
+# LKH runs in a child process: elkai holds the GIL for the whole solve (seconds at
+# n = 500), which would freeze every other thread, a ROS executor's included.
+_CHILD = (
+    'import sys\n'
+    'import elkai\n'
+    'rows = [[int(v) for v in line.split()] for line in sys.stdin.read().splitlines() if line]\n'
+    'tour = elkai.DistanceMatrix(rows).solve_tsp(runs=int(sys.argv[1]))[:-1]\n'
+    'print(" ".join(str(v) for v in tour))\n'
+)
 
 
 def solve_atsp(weights, runs: int = 1) -> np.ndarray:
@@ -27,19 +41,32 @@ def solve_atsp(weights, runs: int = 1) -> np.ndarray:
     Return a short tour (a permutation) of the complete graph with ``weights[i, j]``.
 
     Asymmetric matrices are allowed.  Weights are scaled to integers for LKH (the
-    ``elkai`` package), which would otherwise truncate fractional lengths.
-    """
-    import elkai  # imported here: only the LKH-based sequences need it
+    ``elkai`` package), which would otherwise truncate fractional lengths.  LKH runs
+    in a child process, so other threads keep running meanwhile.
 
+    :raises ImportError: if ``elkai`` is not installed.
+    :raises RuntimeError: if LKH fails.
+    """
     weights = np.asarray(weights, dtype=np.float64)
     n = len(weights)
     if n <= 3:
         return np.arange(n)
+    if importlib.util.find_spec('elkai') is None:
+        raise ImportError('the Euclidean TSP tour needs LKH from the elkai package: '
+                          'pip install elkai')
     top = float(np.max(weights))
     scale = _LKH_SCALE / top if top > 0 else 1.0
     matrix = np.rint(weights * scale).astype(np.int64)
-    tour = elkai.DistanceMatrix(matrix.tolist()).solve_tsp(runs=int(runs))[:-1]
-    return np.asarray(tour, dtype=np.int64)
+    text = io.StringIO()
+    np.savetxt(text, matrix, fmt='%d')
+    child = subprocess.run([sys.executable, '-c', _CHILD, str(int(runs))],
+                           input=text.getvalue(), capture_output=True, text=True, check=False)
+    if child.returncode != 0:
+        raise RuntimeError(f'LKH (elkai) failed: {child.stderr.strip()[-400:]}')
+    tour = np.array(child.stdout.split(), dtype=np.int64)
+    if len(tour) != n or not np.array_equal(np.sort(tour), np.arange(n)):
+        raise RuntimeError(f'LKH (elkai) returned no tour of {n} nodes')
+    return tour
 
 
 def etsp_sequence(points, runs: int = 1) -> np.ndarray:
