@@ -448,6 +448,11 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
                 break
             if state.split(resolution) == 0:
                 break
+        if out_of_time and best_headings is not None:
+            # A feasible tour exists: another upper bound (a dynamic program over every
+            # interval, ~0.5 s at n = 500) would overrun the budget.
+            stop_reason = 'time_limit'
+            break
         cost, headings = state.upper_bound(best_headings)
         if cost < best_cost:
             best_cost, best_headings = cost, headings
