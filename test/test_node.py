@@ -108,11 +108,12 @@ def test_targets_give_a_latched_path_waypoints_and_costs(ros):
         q = p.pose.orientation
         assert q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w == pytest.approx(1.0)
     assert len(inbox['waypoints'][-1].poses) == len(TARGETS)
-    assert spin_until(executor, lambda: inbox['best_cost'], 5.0)
     length = sum(math.hypot(b.pose.position.x - a.pose.position.x,
                             b.pose.position.y - a.pose.position.y)
                  for a, b in zip(path.poses, path.poses[1:]))
-    assert inbox['best_cost'][-1].data == pytest.approx(length, rel=0.02)
+    # Estimates stream first; the last cost is the published tour's true length.
+    assert spin_until(executor, lambda: inbox['best_cost'] and
+                      abs(inbox['best_cost'][-1].data - length) < 0.02 * length, 5.0)
 
 
 def test_polygon_input_parameter_change_preemption_and_cancel(ros):
