@@ -204,22 +204,21 @@ class PlanningService:
         :raises ValueError: with the reason; nothing changes then.
         """
         with self._lock:
-            for name in values:
-                if name in PARAMETERS and PARAMETERS[name].read_only and \
-                        values[name] != self._parameters[name]:
-                    raise ValueError(f'{name} is read-only')
-            merged = check_parameters({**self._parameters, **values})
-            self._parameters = merged
-            return dict(merged)
+            self._parameters = self._updated(values)
+            return dict(self._parameters)
 
     def check_parameters(self, values: dict) -> None:
         """Raise ValueError if applying ``values`` would give an invalid set."""
         with self._lock:
-            for name in values:
-                if name in PARAMETERS and PARAMETERS[name].read_only and \
-                        values[name] != self._parameters[name]:
-                    raise ValueError(f'{name} is read-only')
-            check_parameters({**self._parameters, **values})
+            self._updated(values)
+
+    def _updated(self, values):
+        """Return the current set with ``values`` applied, validated (hold the lock)."""
+        for name in values:
+            if name in PARAMETERS and PARAMETERS[name].read_only and \
+                    values[name] != self._parameters[name]:
+                raise ValueError(f'{name} is read-only')
+        return check_parameters({**self._parameters, **values})
 
     def submit(self, points, frame_id: str = '') -> str:
         """
