@@ -170,12 +170,9 @@ def _nonnegative(options, name, default):
 def _merge_duplicates(points):
     """Return unique points (first occurrences, input order) and (duplicate, kept) pairs."""
     _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
-    inverse = np.ravel(inverse)
-    keep = np.sort(first)
-    position = {int(i): p for p, i in enumerate(keep)}
-    kept_of = first[inverse]
+    kept_of = first[np.ravel(inverse)]
     merged = tuple((int(i), int(kept_of[i])) for i in range(len(points)) if kept_of[i] != i)
-    return keep, position, merged
+    return np.sort(first), merged
 
 
 def _expand(sequence, headings, keep, merged):
@@ -230,7 +227,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
                          f'valid: {", ".join(sorted(_OPTIONS[method])) or "none"}')
     k_max = _positive_int(method_options, 'k_max', 1024)
     final_gap = _nonnegative(method_options, 'final_gap_tolerance', 1e-3)
-    keep, _, merged = _merge_duplicates(pts)
+    keep, merged = _merge_duplicates(pts)
     unique = pts[keep]
     n = len(unique)
     deadline = t0 + limit
@@ -238,14 +235,15 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     estimate = math.nan
     generations = evaluations = 0
     stop_reason = 'exact'
-    lower = math.nan
+    lower = gap = math.nan
     if n <= 3 or method == 'baseline':
         # Up to 3 targets there is one closed sequence (up to reversal, which keeps costs).
         sequence = np.arange(n) if n <= 3 else etsp_sequence(unique)
         solution = solve_dtp(unique, sequence, turning_radius=r, k_max=k_max,
                              gap_tolerance=final_gap,
                              time_limit=max(deadline - time.perf_counter(), 1e-3))
-        headings, cost, lower = solution.headings, solution.cost, solution.lower_bound
+        headings, cost = solution.headings, solution.cost
+        lower, gap = solution.lower_bound, solution.gap
         stop_reason = 'exact' if n <= 3 else solution.stop_reason
     elif method == 'aa':
         sequence = etsp_sequence(unique)
@@ -270,10 +268,10 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
             iris_limit = 1e-3
         solution = solve_dtp(unique, sequence, turning_radius=r, k_max=k_max,
                              gap_tolerance=final_gap, time_limit=iris_limit)
-        headings, cost, lower = solution.headings, solution.cost, solution.lower_bound
+        headings, cost = solution.headings, solution.cost
+        lower, gap = solution.lower_bound, solution.gap
         stop_reason = result.stop_reason
     full_sequence, full_headings = _expand(sequence, headings, keep, merged)
-    gap = math.nan if math.isnan(lower) else (max(0.0, (cost - lower) / cost) if cost > 0 else 0.0)
     for array in (full_sequence, full_headings):
         array.flags.writeable = False
     frozen_points = pts.copy()
@@ -347,16 +345,14 @@ def _run_ea(points, r, method, seed, deadline, limit, on_progress, should_stop, 
             raise ValueError(f'model must be a SurrogateModel, a path or None; got {model!r}')
         cache_size = _positive_int(options, 'cache_size', 1 << 20)
         estimator = TourEstimator(points, model, turning_radius=r, cache_size=cache_size)
-        parameters.update(model=model.metadata.get('name', 'custom') if options.get('model')
-                          is not None else 'shipped', cache_size=cache_size)
+        parameters.update(model='shipped' if options.get('model') is None else 'custom',
+                          cache_size=cache_size)
         result = evolve(population, ea, surrogate=estimator, scale=r, **common)
     else:
         fitness_k_max = _positive_int(options, 'fitness_k_max', 16)
         parameters['fitness_k_max'] = fitness_k_max
         if method == 'wiris-ea':
-            wiris = WindowedIris(points, turning_radius=r, k_max=fitness_k_max)
-
-            evaluate = wiris.tour_estimate
+            evaluate = WindowedIris(points, turning_radius=r, k_max=fitness_k_max).tour_estimate
         else:
             def evaluate(sequence):
                 return solve_dtp(points, sequence, turning_radius=r, k_max=fitness_k_max,
