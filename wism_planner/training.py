@@ -25,6 +25,7 @@ PyTorch; nothing else in the package does.
 """
 
 from concurrent.futures import ProcessPoolExecutor
+import dataclasses
 import json
 import math
 import multiprocessing
@@ -200,10 +201,9 @@ def _merge(datasets):
             [d.get('meta', {}) for d in datasets])
 
 
-def _metrics(model, points, cost, train_cost_std):
+def _metrics(model, points, cost, polyline, train_cost_std):
     prediction = model.predict(points)
     error = prediction - cost
-    _, polyline = window_features(points, model.features)
     own = (cost - polyline) if model.target == 'residual' else cost
     own_prediction = (prediction - polyline) if model.target == 'residual' else prediction
     return {
@@ -340,11 +340,10 @@ def fit_model(datasets, *, features: str = 'invariant', target: str = 'residual'
                            x_mean=x_mean.astype(np.float32), x_std=x_std.astype(np.float32),
                            y_mean=y_mean, y_std=y_std, features=features, target=target,
                            window_size=window_size)
-    report['validation'] = _metrics(model, points[val], cost[val], float(cost[train].std()))
-    model = SurrogateModel(weights=model_weights, biases=model_biases, x_mean=model.x_mean,
-                           x_std=model.x_std, y_mean=y_mean, y_std=y_std, features=features,
-                           target=target, window_size=window_size,
-                           metadata={k: v for k, v in report.items() if k != 'history'})
+    report['validation'] = _metrics(model, points[val], cost[val], polyline[val],
+                                    float(cost[train].std()))
+    model = dataclasses.replace(model, metadata={k: v for k, v in report.items()
+                                                 if k != 'history'})
     return model, report
 
 
