@@ -147,9 +147,8 @@ def evaluation_rates(seconds):
           'WiSM-EA 75.4e3, WIRIS-EA 221, IRIS-EA 7.84)')
     for method in ('wism-ea', 'wiris-ea', 'iris-ea'):
         tour = plan_tour(points, time_limit=seconds, method=method, seed=1, paper_timing=True)
-        ea_seconds = seconds
-        print(f'  {method:>9}: {tour.evaluations / ea_seconds:12,.1f} evaluations/s '
-              f'({tour.evaluations} in {ea_seconds:g} s, {tour.generations} generations)',
+        print(f'  {method:>9}: {tour.evaluations / seconds:12,.1f} evaluations/s '
+              f'({tour.evaluations} in {seconds:g} s, {tour.generations} generations)',
               flush=True)
 
 

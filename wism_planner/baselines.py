@@ -93,10 +93,7 @@ def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 
                        np.rint(cost[nxt] * scale) + big_m)
     if k > 1:
         weights[np.arange(m), nxt] = 0.0
-    if m <= 3:
-        order = np.arange(m)
-    else:
-        order = solve_atsp(weights, runs)
+    order = solve_atsp(weights, runs)
     # Each cluster is entered at its chosen state and left after its cycle.
     chosen = []
     for pos, state in enumerate(order):

@@ -329,10 +329,7 @@ def train_main(argv=None) -> int:
                                   threads=args.threads, progress=not args.quiet)
         model.save(args.model)
         write_model_card(Path(args.model).with_suffix('.json'), report)
-    except (ValueError, ImportError) as error:
-        print(f'wism-train: error: {error}', file=sys.stderr)
-        return 2
-    except OSError as error:
+    except (ValueError, ImportError, OSError) as error:
         print(f'wism-train: error: {error}', file=sys.stderr)
         return 2
     val = report['validation']

@@ -397,7 +397,8 @@ def _check_model(model):
                              f'{model.window_size!r}')
     if len(model.weights) == 0 or len(model.weights) != len(model.biases):
         raise ModelFileError('the model needs as many bias vectors as weight matrices (>= 1)')
-    inputs = feature_count(model.features, model.window_size)
+    count = feature_count(model.features, model.window_size)
+    inputs = count
     for i, (w, b) in enumerate(zip(model.weights, model.biases)):
         if w.ndim != 2 or b.shape != (w.shape[0],) or w.shape[1] != inputs:
             raise ModelFileError(f'layer {i} has weight {w.shape} and bias {b.shape}; expected '
@@ -408,7 +409,6 @@ def _check_model(model):
         inputs = w.shape[0]
     if inputs != 1:
         raise ModelFileError(f'the last layer must have one output; it has {inputs}')
-    count = feature_count(model.features, model.window_size)
     for name in ('x_mean', 'x_std'):
         value = np.asarray(getattr(model, name))
         if value.shape != (count,) or not np.all(np.isfinite(value)):
