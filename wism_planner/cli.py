@@ -44,10 +44,10 @@ def _targets_arguments(parser):
     parser.add_argument('--seed', type=int, default=0, help='seed for --random (default 0)')
 
 
-def _load_targets(args):
+def _load_targets(args, seed):
     if args.targets is not None:
         return read_targets(args.targets)
-    return random_instance(args.random, args.density, args.seed) * args.turning_radius
+    return random_instance(args.random, args.density, seed) * args.turning_radius
 
 
 def dtp_parser() -> argparse.ArgumentParser:
@@ -81,7 +81,7 @@ def dtp_main(argv=None) -> int:
     parser = dtp_parser()
     args = parser.parse_args(argv)
     try:
-        points = _load_targets(args)
+        points = _load_targets(args, args.seed)
         sequence = etsp_sequence(points) if args.sequence == 'etsp' else np.arange(len(points))
         solution = solve_dtp(points, sequence, turning_radius=args.turning_radius,
                              closed=not args.open, k_max=args.k_max,
@@ -194,11 +194,8 @@ def plan_main(argv=None) -> int:
     if args.model is not None:
         options['model'] = args.model
     try:
-        if args.targets is not None:
-            points = read_targets(args.targets)
-        else:
-            seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
-            points = random_instance(args.random, args.density, seed) * args.turning_radius
+        seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
+        points = _load_targets(args, seed)
         if args.step is not None and not args.step > 0:
             raise ValueError(f'--step must be positive; got {args.step}')
         step = args.step if args.step is not None else 0.1 * args.turning_radius
