@@ -19,6 +19,7 @@ The paper's baselines: decoupled sequences with fixed or sampled headings.
 - :func:`alternating_headings`: the Alternating Algorithm of Savla et al. on a
   given sequence: every other leg is a straight segment, the rest are Dubins
   maneuvers between those headings.
+- :func:`bisector_headings`: headings along the chords, the incumbent's first.
 - :func:`sampled_tour`: the sampling-based transformation (SA_k): k headings per
   location, the generalized TSP over the (n k) states, reduced to an asymmetric
   TSP by the Noon-Bean transformation and solved by LKH.
@@ -28,10 +29,15 @@ import math
 
 import numpy as np
 
+from .budget import Deadline
 from .dtp import check_points
 from .dubins import check_turning_radius, dubins_lengths, TWO_PI
 from .etsp import solve_atsp
 
+# SA's arc matrix: at most this many arcs (0.8 GB of float64), and at least this many
+# seconds per arc to build and hand it to LKH, or it is not attempted.
+_MAX_ARCS = 10 ** 8
+_SECONDS_PER_ARC = 1e-7
 # Noon-Bean weights: arcs scaled to at most this, M added to inter-cluster arcs.
 _ARC_SCALE = 1e5
 
@@ -64,11 +70,25 @@ def alternating_headings(points, sequence) -> np.ndarray:
     return headings
 
 
-def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 1):
+def bisector_headings(points, sequence) -> np.ndarray:
+    """
+    Headings (rad, sequence order) parallel to the chord from predecessor to successor.
+
+    A valid tour in O(n), before any heading search.
+    """
+    pts = np.asarray(points, dtype=np.float64)[np.asarray(sequence)]
+    chord = np.roll(pts, -1, axis=0) - np.roll(pts, 1, axis=0)
+    return np.mod(np.arctan2(chord[:, 1], chord[:, 0]), TWO_PI)
+
+
+def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 1,
+                 deadline: Deadline | None = None):
     """
     SA_k: the best tour over ``samples`` equally spaced headings per location.
 
-    Returns (sequence starting at 0, headings in sequence order, length in m).
+    Returns (sequence starting at 0, headings in sequence order, length in m), or None
+    when ``deadline`` expires first or the (n samples)^2 arc matrix would exceed
+    about 0.8 GB (LKH is killed then).
     :raises ValueError: unless ``samples`` >= 1 and there are >= 2 points.
     """
     pts = check_points(points)
@@ -78,9 +98,12 @@ def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 
     n, k = len(pts), int(samples)
     if n < 2:
         raise ValueError('sampled_tour needs at least 2 points')
+    m = n * k
+    deadline = deadline or Deadline()
+    if m * m > _MAX_ARCS or deadline.remaining() < _SECONDS_PER_ARC * m * m:
+        return None
     angles = TWO_PI * np.arange(k) / k
     states = np.column_stack([np.repeat(pts, k, axis=0), np.tile(angles, n)])
-    m = n * k
     a, b = np.meshgrid(np.arange(m), np.arange(m), indexing='ij')
     cost = dubins_lengths(states[a.ravel()], states[b.ravel()], r).reshape(m, m)
     cluster = np.arange(m) // k
@@ -93,7 +116,9 @@ def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 
                        np.rint(cost[nxt] * scale) + big_m)
     if k > 1:
         weights[np.arange(m), nxt] = 0.0
-    order = solve_atsp(weights, runs)
+    order = None if deadline.expired() else solve_atsp(weights, runs, deadline)
+    if order is None:
+        return None
     # Each cluster is entered at its chosen state and left after its cycle.
     chosen = []
     for pos, state in enumerate(order):

@@ -42,6 +42,14 @@ from .intervals import dip_kernel
 _WIDTH_SLACK = 1.0 + 1e-9
 # Smallest heading step of the local polish (radians).
 _POLISH_MIN_STEP = 1e-7
+# The upper bound's work in units of one candidate pair (a Dubins length and its share
+# of the dynamic program): the polish costs about this many per target, and a first
+# guess of the seconds per unit (later ones use the rate measured in the run).
+_POLISH_UNITS_PER_TARGET = 1000
+_UPPER_BOUND_SECONDS_PER_UNIT = 1e-7
+# A lower-bound iteration's work is its count of dirty interval pairs (one DIP each);
+# a first guess of the seconds per pair (later ones use the measured rate).
+_LOWER_BOUND_SECONDS_PER_PAIR = 2e-6
 # Sweeps over all headings per polish step size.
 _POLISH_SWEEPS = 3
 
@@ -95,6 +103,24 @@ def _update_edges(edges, points, starts, widths, counts, dirty, closed):
     for i in range(n):
         for a in range(counts[i]):
             dirty[i, a] = False
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _dirty_pairs(counts, dirty, closed):
+    """Count the edge entries the next _update_edges recomputes."""
+    n = counts.shape[0]
+    total = 0
+    for e in range(n if closed else n - 1):
+        k = (e + 1) % n
+        dirty_i = 0
+        for a in range(counts[e]):
+            dirty_i += dirty[e, a]
+        dirty_k = 0
+        for b in range(counts[k]):
+            dirty_k += dirty[k, b]
+        # Pairs with a dirty end: all minus the clean-clean ones.
+        total += counts[e] * counts[k] - (counts[e] - dirty_i) * (counts[k] - dirty_k)
+    return total
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -240,6 +266,10 @@ def _tour_length(points, headings, closed):
 def _polish(points, headings, closed, step):
     """Hill-climb each heading against its two legs with a shrinking step (LIO idea)."""
     n = points.shape[0]
+    # legs[i]: the leg from i to i + 1, kept current as headings move.
+    legs = np.zeros(n)
+    for i in range(n if closed else n - 1):
+        legs[i] = _leg(points, i, (i + 1) % n, headings[i], headings[(i + 1) % n])
     while step >= _POLISH_MIN_STEP:
         # Coordinate descent zigzags on smooth valleys: a few sweeps per step suffice.
         improved = True
@@ -253,21 +283,17 @@ def _polish(points, headings, closed, step):
                 has_prev = closed or i > 0
                 has_next = closed or i < n - 1
                 h = headings[i]
-                current = 0.0
-                if has_prev:
-                    current += _leg(points, prev, i, headings[prev], h)
-                if has_next:
-                    current += _leg(points, i, nxt, h, headings[nxt])
+                current = (legs[prev] if has_prev else 0.0) + (legs[i] if has_next else 0.0)
                 for direction in (1.0, -1.0):
                     trial = h + direction * step
-                    value = 0.0
-                    if has_prev:
-                        value += _leg(points, prev, i, headings[prev], trial)
-                    if has_next:
-                        value += _leg(points, i, nxt, trial, headings[nxt])
-                    if value < current - 1e-12:
+                    before = _leg(points, prev, i, headings[prev], trial) if has_prev else 0.0
+                    after = _leg(points, i, nxt, trial, headings[nxt]) if has_next else 0.0
+                    if before + after < current - 1e-12:
                         headings[i] = _mod2pi(trial)
-                        current = value
+                        if has_prev:
+                            legs[prev] = before
+                        if has_next:
+                            legs[i] = after
                         improved = True
                         break
         step *= 0.5
@@ -367,6 +393,10 @@ class _IrisState:
         self.edges = edges
         self.capacity = cap
 
+    def lower_bound_work(self):
+        """Return the next lower bound's work: the interval pairs it recomputes."""
+        return int(_dirty_pairs(self.counts, self.dirty, self.closed))
+
     def lower_bound(self):
         _update_edges(self.edges, self.points, self.starts, self.widths, self.counts,
                       self.dirty, self.closed)
@@ -377,6 +407,11 @@ class _IrisState:
             self._grow()
         return _split_selected(self.starts, self.widths, self.counts, self.dirty, self.choice,
                                TWO_PI / resolution, self.closed)
+
+    def upper_bound_work(self):
+        """Return the next upper bound's work: candidate pairs, and the polish per target."""
+        m = 2 * self.counts + 3
+        return int(np.dot(m, np.roll(m, -1))) + _POLISH_UNITS_PER_TARGET * len(m)
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
@@ -407,7 +442,8 @@ class _IrisState:
 
 def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = True,
               k_max: int = 1024, gap_tolerance: float = 1e-3,
-              time_limit: float | None = None) -> DTPSolution:
+              time_limit: float | None = None, should_stop=None,
+              initial_headings=None) -> DTPSolution:
     """
     Find headings for visiting ``points`` in the order ``sequence`` (IRIS).
 
@@ -419,6 +455,10 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     :param gap_tolerance: stop once (cost - lower_bound) / cost is at most this;
         0.0 refines until ``k_max``.
     :param time_limit: wall-clock budget in seconds, or None.
+    :param should_stop: polled after every lower-bound iteration; True stops as on
+        the time limit.
+    :param initial_headings: headings (rad, sequence order) of a known tour: the
+        result is never longer than it.
     :return: the best feasible headings found, with a lower bound.
     :raises ValueError: on non-finite points, a sequence that is not a permutation of
         range(n) or an invalid parameter.
@@ -435,30 +475,55 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     lower = 0.0
     best_cost = np.inf
     best_headings = None
+    if initial_headings is not None:
+        best_headings = np.mod(np.asarray(initial_headings, dtype=np.float64), TWO_PI)
+        if best_headings.shape != (n,) or not np.all(np.isfinite(best_headings)):
+            raise ValueError(f'initial_headings must hold {n} finite headings; got shape '
+                             f'{best_headings.shape}')
+        best_cost = _tour_length(unit, best_headings, closed)
     iterations = 0
+    seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
+    seconds_per_pair = _LOWER_BOUND_SECONDS_PER_PAIR
     resolution = min(4, int(k_max))
     stop_reason = 'k_max'
     while True:
         out_of_time = False
         while True:
+            pairs = state.lower_bound_work()
+            started = time.perf_counter()
+            if iterations and best_headings is not None and deadline is not None and \
+                    started + seconds_per_pair * pairs >= deadline:
+                # The bound so far stands: a tour exists, and this iteration would
+                # end after the deadline.
+                out_of_time = True
+                cancelled = False
+                break
             lower = max(lower, state.lower_bound())
             iterations += 1
-            if deadline is not None and time.perf_counter() >= deadline:
+            if pairs:
+                seconds_per_pair = (time.perf_counter() - started) / pairs
+            cancelled = should_stop is not None and bool(should_stop())
+            if cancelled or (deadline is not None and time.perf_counter() >= deadline):
                 out_of_time = True
                 break
             if state.split(resolution) == 0:
                 break
-        if out_of_time and best_headings is not None:
+        work = state.upper_bound_work()
+        if best_headings is not None and (out_of_time or (
+                deadline is not None and
+                time.perf_counter() + seconds_per_unit * work >= deadline)):
             # A feasible tour exists: another upper bound (a dynamic program over every
-            # interval, ~0.5 s at n = 500) would overrun the budget.
-            stop_reason = 'time_limit'
+            # interval and a polish, ~0.6 s at n = 5000) would overrun the budget.
+            stop_reason = 'cancelled' if cancelled else 'time_limit'
             break
+        started = time.perf_counter()
         cost, headings = state.upper_bound(best_headings)
+        seconds_per_unit = (time.perf_counter() - started) / work
         if cost < best_cost:
             best_cost, best_headings = cost, headings
         gap = _gap(best_cost, lower)
         if out_of_time:
-            stop_reason = 'time_limit'
+            stop_reason = 'cancelled' if cancelled else 'time_limit'
             break
         if gap <= gap_tolerance:
             stop_reason = 'gap'

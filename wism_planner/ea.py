@@ -215,12 +215,13 @@ def _surrogate_generations(population, fitness, offspring, offspring_fitness, se
 
 @dataclass(frozen=True)
 class Progress:
-    """An improvement of the best estimate during a run."""
+    """An improvement of the best estimate during a run, with the best sequence."""
 
     elapsed: float
     generation: int
     evaluations: int
     best_estimate: float
+    sequence: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -247,7 +248,8 @@ def seed_state(seed) -> np.ndarray:
 def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
            evaluate=None, seed=None, deadline: float | None = None,
            max_generations: int | None = None, max_evaluations: int | None = None,
-           should_stop=None, on_progress=None, scale: float = 1.0) -> EAResult:
+           should_stop=None, on_progress=None, scale: float = 1.0,
+           inject=None) -> EAResult:
     """
     Run Algorithm 1 from ``initial_population`` until a stop condition.
 
@@ -261,6 +263,8 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     :param should_stop: polled between chunks of about 5 ms of work; True stops.
     :param on_progress: called with a :class:`Progress` on every improvement.
     :param scale: multiplies the surrogate's unit-radius estimates (the turning radius).
+    :param inject: polled between chunks; a sequence it returns replaces the worst
+        individual (a tour found meanwhile by another solver).
     :raises ValueError: if no stop condition is given or the inputs are inconsistent.
     """
     t0 = time.perf_counter()
@@ -288,15 +292,18 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     used = np.zeros(n, dtype=np.bool_)
     if surrogate is not None:
         pts, model, cache, work = surrogate.kernel_arguments()
-        fitness = np.array([sequence_estimate(pts, row, model, cache, work)
-                            for row in population])
-    else:
-        fitness = np.full(size, np.inf)
-        for i in range(size):
-            if i > 0 and interrupted():
-                break
-            fitness[i] = evaluate(population[i])
-    evaluations = int(np.count_nonzero(np.isfinite(fitness))) if surrogate is None else size
+
+        def evaluate(sequence):
+            return sequence_estimate(pts, sequence, model, cache, work)
+
+    # The first individual is always evaluated; a large population of long tours can
+    # take longer than the budget, so the rest stop at the deadline (unevaluated = inf).
+    fitness = np.full(size, np.inf)
+    for i in range(size):
+        if i > 0 and interrupted():
+            break
+        fitness[i] = evaluate(population[i])
+    evaluations = int(np.count_nonzero(np.isfinite(fitness)))
     first = int(np.argmin(fitness))
     best = population[first].copy()
     best_value = np.array([fitness[first]])
@@ -307,7 +314,7 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     def report():
         if on_progress is not None:
             on_progress(Progress(time.perf_counter() - t0, generations, evaluations,
-                                 float(best_value[0]) * scale))
+                                 float(best_value[0]) * scale, best.copy()))
 
     report()
     while True:
@@ -323,6 +330,17 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
         if max_evaluations is not None and evaluations >= max_evaluations:
             stop_reason = 'evaluations'
             break
+        if inject is not None:
+            extra = inject()
+            if extra is not None:
+                worst = int(np.argmax(fitness))
+                population[worst] = extra
+                fitness[worst] = evaluate(population[worst])
+                evaluations += 1
+                if fitness[worst] < best_value[0]:
+                    best_value[0] = fitness[worst]
+                    best[:] = population[worst]
+                    report()
         todo = chunk
         if max_generations is not None:
             todo = min(todo, max_generations - generations)
