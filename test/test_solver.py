@@ -25,7 +25,7 @@ from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
-from wism_planner.solver import METHODS, plan_tour
+from wism_planner.solver import METHODS, PHASES, plan_tour
 
 
 def closed_length(points, sequence, headings, radius=1.0):
@@ -138,16 +138,21 @@ def test_cancellation_returns_promptly_with_the_best_so_far():
     assert sorted(tour.sequence) == list(range(100))
 
 
-def test_progress_reports_improvements():
-    """on_progress sees a decreasing best estimate with growing counters."""
+def test_progress_reports_the_incumbent_true_length():
+    """best_cost never rises, phases come in order, and it ends at the tour's true length."""
     points = random_instance(50, 1.0, seed=8)
     events = []
     tour = plan_tour(points, time_limit=60.0, seed=0, max_generations=200,
                      on_progress=events.append)
+    costs = [event.best_cost for event in events]
     assert len(events) >= 2
-    assert all(b.best_estimate <= a.best_estimate for a, b in zip(events, events[1:]))
-    assert all(b.evaluations > a.evaluations for a, b in zip(events, events[1:]))
-    assert events[-1].best_estimate == pytest.approx(tour.estimate)
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+    phases = [PHASES.index(event.phase) for event in events]
+    assert phases == sorted(phases) and events[-1].phase == 'final'
+    assert all(b.evaluations >= a.evaluations for a, b in zip(events, events[1:]))
+    # The length by the scalar Dubins formula (checked against OMPL in test_dubins).
+    length = closed_length(points, tour.sequence, tour.headings)
+    assert costs[-1] == pytest.approx(length, rel=1e-9) == tour.cost
 
 
 def test_wism_ea_beats_the_baseline_at_unit_density():

@@ -18,19 +18,25 @@ The planner front end: ``plan_tour`` and its result, ``Tour``.
 
 Methods (``method=``):
 
+- ``'awism-ea'`` (the default): anytime WiSM-EA: our Euclidean tour as incumbent
+  and in the initial population (with N - 1 random permutations), LKH improving it
+  in a child process meanwhile (its tour joins the population when it arrives);
 - ``'wism-ea'``: the paper's WiSM-EA: the EA over sequences from random permutations
   with the windowing surrogate as fitness, then IRIS headings for the best sequence;
 - ``'iwism-ea'``: the same, the initial population being the Euclidean TSP tour;
-- ``'mwism-ea'``: beyond the paper: the Euclidean TSP tour and N - 1 random
-  permutations as the initial population;
+- ``'mwism-ea'``: the Euclidean TSP tour and N - 1 random permutations as the
+  initial population;
 - ``'wiris-ea'`` / ``'iris-ea'``: the EA with open-IRIS window costs (k_max 16,
   cached) or closed IRIS per sequence (k_max 16) as fitness;
 - ``'baseline'``: the Euclidean TSP sequence with IRIS headings (defines C_r);
 - ``'aa'``: the Alternating Algorithm on the Euclidean TSP sequence;
 - ``'sa'``: the sampling-based GTSP transformation with ``samples`` headings each.
 
-``time_limit`` is the whole budget: the EA stops early enough for the final IRIS
-to finish within it.
+Every run goes through the same phases on one :class:`~wism_planner.budget.Deadline`:
+construct (our Euclidean tour, then quick IRIS headings: the incumbent, within
+milliseconds), lkh, search (the EA), final (IRIS on the incumbent's sequence to the
+gap or the deadline).  ``time_limit`` is the whole budget: the EA stops early enough
+for the final IRIS to finish within it.
 """
 
 from dataclasses import dataclass, field
@@ -39,30 +45,63 @@ import time
 
 import numpy as np
 
-from .baselines import alternating_headings, sampled_tour, tour_length
+from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
+from .budget import Deadline
 from .dtp import check_points, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import EAParameters, evolve, random_population
-from .etsp import etsp_sequence
+from .etsp import euclidean_tour, start_at_zero, start_etsp
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .windows import WindowedIris
 
-METHODS = ('wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea', 'baseline', 'aa', 'sa')
-EA_METHODS = ('wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea')
-SURROGATE_METHODS = ('wism-ea', 'iwism-ea', 'mwism-ea')
+METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea', 'baseline',
+           'aa', 'sa')
+DEFAULT_METHOD = 'awism-ea'
+EA_METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea')
+SURROGATE_METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea')
+PHASES = ('construct', 'lkh', 'search', 'final')
 _EA_OPTIONS = {'population_size', 'tournament_size', 'mutation_probability', 'elite_size',
                'k_max', 'final_gap_tolerance', 'max_generations', 'max_evaluations',
                'paper_timing', 'model', 'cache_size', 'fitness_k_max'}
 _OPTIONS = {
-    'wism-ea': _EA_OPTIONS, 'iwism-ea': _EA_OPTIONS, 'mwism-ea': _EA_OPTIONS,
-    'wiris-ea': _EA_OPTIONS,
-    'iris-ea': _EA_OPTIONS, 'baseline': {'k_max', 'final_gap_tolerance'}, 'aa': set(),
-    'sa': {'samples'},
+    **dict.fromkeys(EA_METHODS, _EA_OPTIONS),
+    'baseline': {'k_max', 'final_gap_tolerance'}, 'aa': set(), 'sa': {'samples'},
 }
 # Seconds of final IRIS reserved per target when the budget is shared with the EA; the
 # reserve is capped at a quarter of the budget (IRIS is anytime).
 _IRIS_SECONDS_PER_TARGET = 0.006
 _IRIS_SHARE = 0.25
+# The final IRIS's first iterations cannot be cut (two lower bounds): about this many
+# seconds per target are always reserved for them.
+_IRIS_MIN_SECONDS_PER_TARGET = 5e-6
+# Setting up the EA (a random population, the surrogate, the first evaluation) costs
+# about this many seconds per target and per target and individual; the search is
+# left out when the budget before the final reserve cannot cover it.
+_EA_SETUP_SECONDS_PER_TARGET = 3e-6
+_EA_SETUP_SECONDS_PER_GENE = 2e-8
+# The incumbent's own Euclidean tour may take this share of the budget at most.
+_CONSTRUCT_SHARE = 0.1
+# Quick headings (the incumbent's, and true lengths of the EA's best during the
+# search): IRIS to this gap or k_max, in at most this share of the time left; skipped
+# when less than this many seconds per target remain (the first IRIS iteration runs
+# in full).
+_QUICK_K_MAX = 16
+_QUICK_GAP = 0.02
+_QUICK_SHARE = 0.2
+# The incumbent's own quick headings may take more: at large n one upper bound takes
+# longer than the search can use.
+_CONSTRUCT_QUICK_SHARE = 0.5
+_QUICK_SECONDS_PER_TARGET = 2e-4
+# During the EA, the true length of its best sequence is measured at most this often
+# (s), and with at most this share of the search's time.
+_TRUE_LENGTH_PERIOD = 0.25
+_TRUE_LENGTH_SHARE = 0.1
+# Methods that wait for LKH, and the share of the time before the final reserve that
+# LKH may take; awism-ea runs it beside the EA for the whole search instead.
+_LKH_WAIT_SHARE = {'baseline': 1.0, 'aa': 1.0, 'iwism-ea': 0.5, 'mwism-ea': 0.5}
+# awism-ea leaves LKH out when the search has less than this many seconds per target:
+# LKH could not finish (with Delaunay candidates it takes about 1 ms per target).
+_LKH_SECONDS_PER_TARGET = 5e-4
 
 
 @dataclass(frozen=True)
@@ -75,7 +114,11 @@ class Tour:
     metres and ``lower_bound`` a proven lower bound on the best tour for this
     sequence (NaN where the method gives none); ``estimate`` is the best surrogate
     (or fitness) value of the EA, NaN for the other methods.  Duplicated targets are
-    visited together; ``merged`` lists (duplicate, kept) index pairs.
+    visited together; ``merged`` lists (duplicate, kept) index pairs.  ``warnings``
+    names the phases the budget cut short; ``stop_reason`` says why the run ended:
+    ``'exact'`` (n <= 3 solved to the gap), ``'time_limit'``, ``'cancelled'``,
+    ``'generations'`` or ``'evaluations'`` (EA caps), ``'gap'`` or ``'k_max'`` (the
+    final IRIS finished) and ``'done'`` (``'aa'``, ``'sa'``).
     """
 
     points: np.ndarray
@@ -94,12 +137,14 @@ class Tour:
     stop_reason: str
     parameters: dict = field(default_factory=dict)
     merged: tuple = ()
+    warnings: tuple = ()
 
     def sample(self, step: float) -> np.ndarray:
         """
         Poses (x, y, yaw) every ``step`` metres along the closed tour.
 
         The first and last rows are the first target; every target is a row, exactly.
+        Yaw is wrapped to [-pi, pi) (``headings`` keep [0, 2 pi)).
         """
         step = float(step)
         if not (step > 0.0 and math.isfinite(step)):
@@ -131,6 +176,7 @@ class Tour:
             'parameters': {k: v for k, v in self.parameters.items()
                            if isinstance(v, (int, float, str, bool, type(None)))},
             'merged': [list(pair) for pair in self.merged],
+            'warnings': list(self.warnings),
         }
         if step is not None:
             record['path'] = self.sample(step).tolist()
@@ -171,12 +217,18 @@ def _merge_duplicates(points):
     """Return unique points (first occurrences, input order) and (duplicate, kept) pairs."""
     _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
     kept_of = first[np.ravel(inverse)]
-    merged = tuple((int(i), int(kept_of[i])) for i in range(len(points)) if kept_of[i] != i)
+    merged = tuple((int(i), int(kept_of[i])) for i in np.flatnonzero(kept_of != np.arange(
+        len(points))))
     return np.sort(first), merged
 
 
 def _expand(sequence, headings, keep, merged):
     """Map a tour over unique points back to input indices, duplicates after their twin."""
+    if not merged:
+        full_sequence = np.asarray(keep, dtype=np.int64)[sequence]
+        start = int(np.flatnonzero(full_sequence == 0)[0])
+        return (np.roll(full_sequence, -start),
+                np.roll(np.asarray(headings, dtype=np.float64), -start))
     followers = {}
     for duplicate, kept in merged:
         followers.setdefault(kept, []).append(duplicate)
@@ -192,21 +244,45 @@ def _expand(sequence, headings, keep, merged):
             np.roll(np.array(full_headings, dtype=np.float64), -start))
 
 
+@dataclass(frozen=True)
+class PlanProgress:
+    """
+    A progress report of :func:`plan_tour`.
+
+    ``best_cost`` is the true length (m) of the best tour held so far (the
+    incumbent; non-increasing, inf before the first), ``best_estimate`` the EA's best
+    surrogate estimate (m; NaN outside the EA), ``phase`` one of :data:`PHASES`.
+    """
+
+    elapsed: float
+    phase: str
+    best_cost: float
+    best_estimate: float
+    generation: int
+    evaluations: int
+
+
 def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
-              method: str = 'wism-ea', seed=None, on_progress=None, should_stop=None,
+              method: str = DEFAULT_METHOD, seed=None, on_progress=None, should_stop=None,
               **method_options) -> Tour:
     """
-    Plan a short closed Dubins tour through ``points``.
+    Plan a short closed Dubins tour through ``points`` within ``time_limit`` seconds.
+
+    Every method first holds an incumbent within milliseconds (our Euclidean tour with
+    quick headings); what follows only replaces it by a shorter true-length tour, so
+    the result is never longer than it (except ``'aa'`` and ``'sa'``: reference
+    algorithms, reported as they are when they finish in time).  A phase that cannot
+    finish within the budget is cut short, and ``tour.warnings`` says so.
 
     :param points: (n, 2) target positions in metres, n >= 1.
     :param time_limit: total wall-clock budget in seconds, final IRIS included.
     :param turning_radius: minimum turning radius in metres.
     :param method: one of :data:`METHODS`.
     :param seed: int for reproducible runs, None for fresh randomness.
-    :param on_progress: called with an :class:`~wism_planner.ea.Progress` whenever
-        the EA's best estimate improves (EA methods only).
-    :param should_stop: polled every few milliseconds; returning True ends the EA
-        early and the best sequence so far gets its headings.
+    :param on_progress: called with a :class:`PlanProgress` on every new incumbent,
+        EA improvement and phase change (not for ``'aa'`` and ``'sa'``).
+    :param should_stop: polled every few milliseconds in every phase; returning True
+        ends the run with the incumbent (its final IRIS cut to one iteration).
     :param method_options: EA settings (``population_size``, ``tournament_size``,
         ``mutation_probability``, ``elite_size``, ``max_generations``,
         ``max_evaluations``, ``model``, ``cache_size``, ``fitness_k_max``,
@@ -225,66 +301,334 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     if unknown:
         raise ValueError(f'unknown option(s) for {method!r}: {", ".join(sorted(unknown))}; '
                          f'valid: {", ".join(sorted(_OPTIONS[method])) or "none"}')
-    k_max = _positive_int(method_options, 'k_max', 1024)
-    final_gap = _nonnegative(method_options, 'final_gap_tolerance', 1e-3)
     keep, merged = _merge_duplicates(pts)
-    unique = pts[keep]
-    n = len(unique)
-    deadline = t0 + limit
-    parameters = {'k_max': k_max, 'final_gap_tolerance': final_gap}
-    estimate = math.nan
-    generations = evaluations = 0
-    stop_reason = 'exact'
-    lower = gap = math.nan
-    if n <= 3 or method == 'baseline':
-        # Up to 3 targets there is one closed sequence (up to reversal, which keeps costs).
-        sequence = np.arange(n) if n <= 3 else etsp_sequence(unique)
-        solution = solve_dtp(unique, sequence, turning_radius=r, k_max=k_max,
-                             gap_tolerance=final_gap,
-                             time_limit=max(deadline - time.perf_counter(), 1e-3))
-        headings, cost = solution.headings, solution.cost
-        lower, gap = solution.lower_bound, solution.gap
-        stop_reason = 'exact' if n <= 3 else solution.stop_reason
-    elif method == 'aa':
-        sequence = etsp_sequence(unique)
-        headings = alternating_headings(unique, sequence)
-        cost = tour_length(unique, sequence, headings, r)
-        stop_reason = 'done'
-    elif method == 'sa':
-        samples = _positive_int(method_options, 'samples', 8)
-        parameters = {'samples': samples}
-        sequence, headings, cost = sampled_tour(unique, samples, r)
-        stop_reason = 'done'
-    else:
-        result, parameters = _run_ea(unique, r, method, seed, deadline, limit, on_progress,
-                                     should_stop, method_options, parameters)
-        sequence = result.sequence
-        estimate, generations, evaluations = result.estimate, result.generations, \
-            result.evaluations
-        iris_limit = None if parameters['paper_timing'] else \
-            max(deadline - time.perf_counter(), 1e-3)
-        if result.stop_reason == 'cancelled':
-            # A cancelled caller wants control back now: one IRIS iteration.
-            iris_limit = 1e-3
-        solution = solve_dtp(unique, sequence, turning_radius=r, k_max=k_max,
-                             gap_tolerance=final_gap, time_limit=iris_limit)
-        headings, cost = solution.headings, solution.cost
-        lower, gap = solution.lower_bound, solution.gap
-        stop_reason = result.stop_reason
-    full_sequence, full_headings = _expand(sequence, headings, keep, merged)
+    # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
+    # whose cost the progress stream is.
+    run = _Run(pts[keep], r, Deadline(limit, should_stop, start=t0),
+               None if method in ('aa', 'sa') else on_progress, method_options)
+    try:
+        run.solve(method, seed)
+    finally:
+        run.close()
+    full_sequence, full_headings = _expand(run.sequence, run.headings, keep, merged)
     for array in (full_sequence, full_headings):
         array.flags.writeable = False
     frozen_points = pts.copy()
     frozen_points.flags.writeable = False
+    gap = math.nan if math.isnan(run.lower_bound) else \
+        (0.0 if run.cost <= 0.0 else max(0.0, (run.cost - run.lower_bound) / run.cost))
     return Tour(points=frozen_points, sequence=full_sequence, headings=full_headings,
-                cost=float(cost), lower_bound=float(lower), gap=float(gap),
-                estimate=float(estimate), evaluations=int(evaluations),
-                generations=int(generations), elapsed=time.perf_counter() - t0, method=method,
-                turning_radius=r, time_limit=limit, stop_reason=stop_reason,
-                parameters=parameters, merged=merged)
+                cost=float(run.cost), lower_bound=float(run.lower_bound), gap=float(gap),
+                estimate=float(run.estimate), evaluations=int(run.evaluations),
+                generations=int(run.generations), elapsed=time.perf_counter() - t0,
+                method=method, turning_radius=r, time_limit=limit,
+                stop_reason=run.stop_reason, parameters=run.parameters, merged=merged,
+                warnings=tuple(run.warnings))
 
 
-def warm_up(method: str = 'wism-ea', model=None) -> float:
+class _Run:
+    """
+    The phases of one plan_tour call around one deadline and one incumbent.
+
+    The incumbent is the shortest tour so far by its true length, measured here:
+    phases offer (sequence, headings) candidates and it keeps the shorter.
+    """
+
+    def __init__(self, points, r, deadline, on_progress, options):
+        self.points = points
+        self.r = r
+        self.n = len(points)
+        self.deadline = deadline
+        self.on_progress = on_progress
+        self.options = options
+        self.k_max = _positive_int(options, 'k_max', 1024)
+        self.final_gap = _nonnegative(options, 'final_gap_tolerance', 1e-3)
+        self.parameters = {'k_max': self.k_max, 'final_gap_tolerance': self.final_gap}
+        self.sequence = self.headings = None
+        self.cost = math.inf
+        self.lower_bound = math.nan
+        self.phase = 'construct'
+        self.estimate = math.nan
+        self.generations = self.evaluations = 0
+        self.stop_reason = 'done'
+        self.warnings = []
+        self._lkh = None
+
+    # The incumbent and progress.
+
+    def report(self, phase=None):
+        if phase is not None:
+            self.phase = phase
+        if self.on_progress is not None:
+            self.on_progress(PlanProgress(
+                elapsed=self.deadline.elapsed(), phase=self.phase, best_cost=self.cost,
+                best_estimate=self.estimate, generation=self.generations,
+                evaluations=self.evaluations))
+
+    def offer(self, sequence, headings, lower_bound=math.nan) -> bool:
+        """Keep (sequence, headings) if it is shorter than the incumbent."""
+        sequence = np.asarray(sequence, dtype=np.int64)
+        same = self.sequence is not None and np.array_equal(sequence, self.sequence)
+        if same and not lower_bound <= self.lower_bound:
+            # A bound proven for the sequence holds whatever its headings.
+            self.lower_bound = lower_bound if math.isnan(self.lower_bound) else \
+                max(self.lower_bound, lower_bound)
+        cost = tour_length(self.points, sequence, headings, self.r)
+        if not cost < self.cost:
+            return False
+        if not same:
+            self.lower_bound = lower_bound
+        self.sequence = sequence.copy()
+        self.headings = np.mod(np.asarray(headings, dtype=np.float64), 2.0 * math.pi)
+        self.cost = cost
+        self.report()
+        return True
+
+    def cut(self, what):
+        """Record that ``what`` did not finish: time ran out, or the caller cancelled."""
+        if self.deadline.cancelled():
+            self.stop_reason = 'cancelled'
+        else:
+            self.stop_reason = 'time_limit'
+            self.warnings.append(f'{what} did not finish within time_limit = '
+                                 f'{self.deadline.end - self.deadline.start:g} s')
+
+    # Phases.
+
+    def construct(self):
+        """Build the incumbent: our Euclidean tour with bisector, then quick IRIS headings."""
+        sequence = euclidean_tour(self.points, self.deadline.share(_CONSTRUCT_SHARE))
+        self.offer(sequence, bisector_headings(self.points, sequence))
+        self.quick_headings(sequence, share=_CONSTRUCT_QUICK_SHARE)
+
+    def quick_headings(self, sequence, share=_QUICK_SHARE) -> bool:
+        """Offer ``sequence`` with quick IRIS headings if the budget allows them."""
+        if self.deadline.expired() or \
+                self.deadline.remaining() < _QUICK_SECONDS_PER_TARGET * self.n:
+            return False
+        same = np.array_equal(sequence, self.sequence)
+        solution = solve_dtp(self.points, sequence, turning_radius=self.r, k_max=_QUICK_K_MAX,
+                             gap_tolerance=_QUICK_GAP,
+                             time_limit=max(self.deadline.share(share).remaining(), 1e-4),
+                             should_stop=self.deadline.cancelled,
+                             initial_headings=self.headings if same else None)
+        return self.offer(sequence, solution.headings, solution.lower_bound)
+
+    def start_lkh(self, deadline):
+        try:
+            self._lkh = start_etsp(self.points, deadline=deadline)
+        except ImportError as error:
+            self.warnings.append(f'{error}; our own Euclidean tour is used instead')
+
+    def lkh_tour(self, wait):
+        """Return the LKH sequence (from 0) once it arrived, waiting if ``wait``; else None."""
+        if self._lkh is None:
+            return None
+        tour = self._lkh.wait() if wait else self._lkh.poll()
+        if tour is None:
+            if wait or self._lkh.deadline.expired():
+                self._lkh.close()
+                self._lkh = None
+                self.cut('LKH')
+            return None
+        self._lkh = None
+        sequence = start_at_zero(tour)
+        self.report('lkh')
+        if not self.quick_headings(sequence):
+            self.offer(sequence, bisector_headings(self.points, sequence))
+        return sequence
+
+    def close(self):
+        if self._lkh is not None:
+            self._lkh.close()
+            self._lkh = None
+
+    def final(self, unbounded=False):
+        """IRIS on the incumbent's sequence, from its headings, to the gap or the deadline."""
+        self.report('final')
+        limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
+        solution = solve_dtp(self.points, self.sequence, turning_radius=self.r,
+                             k_max=self.k_max, gap_tolerance=self.final_gap,
+                             time_limit=None if unbounded else max(limit, 1e-4),
+                             should_stop=self.deadline.cancelled,
+                             initial_headings=self.headings)
+        self.offer(self.sequence, solution.headings, solution.lower_bound)
+        return solution.stop_reason
+
+    def solve(self, method, seed):
+        if self.n <= 3:
+            # One closed sequence (up to reversal, which keeps costs): IRIS alone.
+            self.sequence = np.arange(self.n)
+            self.headings = np.zeros(self.n)
+            self.cost = tour_length(self.points, self.sequence, self.headings, self.r)
+            reason = self.final()
+            self.stop_reason = 'exact' if reason in ('gap', 'k_max', 'exact') else reason
+            return
+        reserve = max(min(_IRIS_SHARE * (self.deadline.end - self.deadline.start),
+                          _IRIS_SECONDS_PER_TARGET * self.n),
+                      _IRIS_MIN_SECONDS_PER_TARGET * self.n)
+        if method == 'awism-ea' and self.counted():
+            # A capped run waits for LKH like mwism-ea: its result does not depend on timing.
+            method_wait = 'mwism-ea'
+        else:
+            method_wait = method
+        if method_wait in _LKH_WAIT_SHARE:
+            # LKH runs in its child while the incumbent is built.
+            self.start_lkh(self.deadline.share(_LKH_WAIT_SHARE[method_wait], reserve))
+        self.construct()
+        if method == 'aa':
+            sequence = self.lkh_tour(wait=True)
+            if sequence is None:
+                sequence = self.sequence
+            headings = alternating_headings(self.points, sequence)
+            self.sequence, self.headings = sequence, headings
+            self.cost = tour_length(self.points, sequence, headings, self.r)
+            self.lower_bound = math.nan
+            return
+        if method == 'sa':
+            samples = _positive_int(self.options, 'samples', 8)
+            self.parameters = {'samples': samples}
+            result = sampled_tour(self.points, samples, self.r, deadline=self.deadline)
+            if result is None:
+                self.cut(f'sa with {samples} samples')
+            else:
+                self.sequence, self.headings, self.cost = result
+                self.lower_bound = math.nan
+            return
+        if method == 'baseline':
+            self.lkh_tour(wait=True)
+        else:
+            self.evolve(method, seed, reserve)
+        reason = self.final(unbounded=self.parameters.get('paper_timing', False))
+        if method == 'baseline' and self.stop_reason == 'done':
+            self.stop_reason = reason
+        elif reason == 'cancelled':
+            self.stop_reason = 'cancelled'
+
+    def counted(self) -> bool:
+        """Whether an EA cap bounds the run: then its phases do not depend on timing."""
+        return any(self.options.get(name) is not None
+                   for name in ('max_generations', 'max_evaluations'))
+
+    def evolve(self, method, seed, reserve):
+        """Run the search phase: the EA, offering the true length of its best now and then."""
+        ea = EAParameters(
+            population_size=self.options.get('population_size', 100),
+            tournament_size=self.options.get('tournament_size', 3),
+            mutation_probability=self.options.get('mutation_probability', 0.8),
+            elite_size=self.options.get('elite_size', 20))
+        max_generations = _positive_int(self.options, 'max_generations', None)
+        max_evaluations = _positive_int(self.options, 'max_evaluations', None)
+        paper_timing = self.options.get('paper_timing', False)
+        if not isinstance(paper_timing, bool):
+            raise ValueError(f'paper_timing must be True or False; got {paper_timing!r}')
+        self.parameters.update(population_size=ea.population_size,
+                               tournament_size=ea.tournament_size,
+                               mutation_probability=ea.mutation_probability,
+                               elite_size=ea.elite_size, paper_timing=paper_timing,
+                               max_generations=max_generations,
+                               max_evaluations=max_evaluations)
+        evaluator = self._fitness(method)
+        ea_end = self.deadline.end if paper_timing else self.deadline.end - reserve
+        setup = self.n * (_EA_SETUP_SECONDS_PER_TARGET
+                          + _EA_SETUP_SECONDS_PER_GENE * ea.population_size)
+        if self.deadline.until(ea_end).remaining() < setup:
+            # Not even one evaluated population fits: the incumbent goes to the final IRIS.
+            if method in ('iwism-ea', 'mwism-ea'):
+                self.lkh_tour(wait=True)
+            self.cut('the search')
+            return
+        seeds = np.random.SeedSequence(seed).spawn(2)
+        if method == 'iwism-ea':
+            tour = self.lkh_tour(wait=True)
+            population = np.tile(self.sequence if tour is None else tour,
+                                 (ea.population_size, 1))
+        else:
+            population = random_population(self.n, ea.population_size,
+                                           np.random.default_rng(seeds[0]))
+            if method == 'mwism-ea':
+                tour = self.lkh_tour(wait=True)
+                population[0] = self.sequence if tour is None else tour
+            elif method == 'awism-ea':
+                population[0] = self.sequence
+                if self._lkh is not None:
+                    # A capped run: LKH's tour joins at the start, not when it arrives.
+                    tour = self.lkh_tour(wait=True)
+                    if tour is not None:
+                        population[1] = tour
+        timed = not self.counted()
+        if method == 'awism-ea' and timed and \
+                self.deadline.until(ea_end).remaining() >= _LKH_SECONDS_PER_TARGET * self.n:
+            self.start_lkh(self.deadline.until(ea_end))
+        best = {'sequence': None, 'measured': None, 'next': 0.0}
+
+        def on_progress(event):
+            self.estimate = event.best_estimate
+            self.generations, self.evaluations = event.generation, event.evaluations
+            best['sequence'] = event.sequence
+            self.report('search')
+
+        def between_chunks():
+            # Runs between EA chunks: LKH's tour when it arrives, and now and then the
+            # true length of the EA's best (quick IRIS headings) for the incumbent.
+            if self._lkh is not None:
+                tour = self.lkh_tour(wait=False)
+                if tour is not None:
+                    return tour
+            now = time.perf_counter()
+            candidate = best['sequence']
+            if timed and candidate is not None and now >= best['next'] and \
+                    not np.array_equal(candidate, best['measured']):
+                best['measured'] = candidate
+                self.quick_headings(candidate, share=_TRUE_LENGTH_SHARE)
+                spent = time.perf_counter() - now
+                best['next'] = time.perf_counter() + max(
+                    _TRUE_LENGTH_PERIOD, spent * (1.0 - _TRUE_LENGTH_SHARE) / _TRUE_LENGTH_SHARE)
+                self.report('search')
+            return None
+
+        result = evolve(population, ea, seed=seeds[1],
+                        deadline=self.deadline.until(ea_end).end,
+                        max_generations=max_generations, max_evaluations=max_evaluations,
+                        should_stop=self.deadline.cancelled, on_progress=on_progress,
+                        inject=between_chunks, **evaluator)
+        self.close()
+        self.estimate, self.generations, self.evaluations = \
+            result.estimate, result.generations, result.evaluations
+        self.stop_reason = result.stop_reason
+        if result.stop_reason != 'cancelled' and not np.array_equal(result.sequence,
+                                                                     best['measured']):
+            self.quick_headings(result.sequence)
+
+    def _fitness(self, method):
+        """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
+        if method in SURROGATE_METHODS:
+            model = self.options.get('model')
+            if model is None or isinstance(model, str):
+                model = load_model(model)
+            elif not isinstance(model, SurrogateModel):
+                raise ValueError(f'model must be a SurrogateModel, a path or None; got '
+                                 f'{model!r}')
+            cache_size = _positive_int(self.options, 'cache_size', 1 << 20)
+            self.parameters.update(model='shipped' if self.options.get('model') is None
+                                   else 'custom', cache_size=cache_size)
+            return {'surrogate': TourEstimator(self.points, model, turning_radius=self.r,
+                                               cache_size=cache_size), 'scale': self.r}
+        fitness_k_max = _positive_int(self.options, 'fitness_k_max', 16)
+        self.parameters['fitness_k_max'] = fitness_k_max
+        if method == 'wiris-ea':
+            return {'evaluate': WindowedIris(self.points, turning_radius=self.r,
+                                             k_max=fitness_k_max).tour_estimate}
+        points, r = self.points, self.r
+
+        def evaluate(sequence):
+            return solve_dtp(points, sequence, turning_radius=r, k_max=fitness_k_max,
+                             gap_tolerance=0.0).cost
+
+        return {'evaluate': evaluate}
+
+
+def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     """
     Compile or load the kernels ``method`` uses, on a tiny instance; returns seconds.
 
@@ -298,64 +642,9 @@ def warm_up(method: str = 'wism-ea', model=None) -> float:
     if model is not None and method in SURROGATE_METHODS:
         options['model'] = model
     if method in ('aa', 'sa'):
-        plan_tour(points, time_limit=60.0, method=method)
+        tour = plan_tour(points, time_limit=60.0, method=method)
     else:
-        plan_tour(points, time_limit=60.0, method=method, seed=0, k_max=8, **options)
+        tour = plan_tour(points, time_limit=60.0, method=method, seed=0, k_max=8, **options)
+    # The path of a published tour.
+    tour.sample(0.5)
     return time.perf_counter() - t0
-
-
-def _run_ea(points, r, method, seed, deadline, limit, on_progress, should_stop, options,
-            parameters):
-    ea = EAParameters(
-        population_size=options.get('population_size', 100),
-        tournament_size=options.get('tournament_size', 3),
-        mutation_probability=options.get('mutation_probability', 0.8),
-        elite_size=options.get('elite_size', 20))
-    max_generations = _positive_int(options, 'max_generations', None)
-    max_evaluations = _positive_int(options, 'max_evaluations', None)
-    paper_timing = options.get('paper_timing', False)
-    if not isinstance(paper_timing, bool):
-        raise ValueError(f'paper_timing must be True or False; got {paper_timing!r}')
-    n = len(points)
-    seeds = np.random.SeedSequence(seed).spawn(2)
-    if method == 'iwism-ea':
-        population = np.tile(etsp_sequence(points), (ea.population_size, 1))
-    else:
-        population = random_population(n, ea.population_size, np.random.default_rng(seeds[0]))
-        if method == 'mwism-ea':
-            population[0] = etsp_sequence(points)
-    if paper_timing:
-        ea_deadline = deadline
-    else:
-        reserve = min(_IRIS_SHARE * limit, _IRIS_SECONDS_PER_TARGET * n)
-        ea_deadline = deadline - reserve
-    parameters = {**parameters, 'population_size': ea.population_size,
-                  'tournament_size': ea.tournament_size,
-                  'mutation_probability': ea.mutation_probability,
-                  'elite_size': ea.elite_size, 'paper_timing': paper_timing,
-                  'max_generations': max_generations, 'max_evaluations': max_evaluations}
-    common = {'seed': seeds[1], 'deadline': ea_deadline, 'max_generations': max_generations,
-              'max_evaluations': max_evaluations, 'should_stop': should_stop,
-              'on_progress': on_progress}
-    if method in SURROGATE_METHODS:
-        model = options.get('model')
-        if model is None or isinstance(model, str):
-            model = load_model(model)
-        elif not isinstance(model, SurrogateModel):
-            raise ValueError(f'model must be a SurrogateModel, a path or None; got {model!r}')
-        cache_size = _positive_int(options, 'cache_size', 1 << 20)
-        estimator = TourEstimator(points, model, turning_radius=r, cache_size=cache_size)
-        parameters.update(model='shipped' if options.get('model') is None else 'custom',
-                          cache_size=cache_size)
-        result = evolve(population, ea, surrogate=estimator, scale=r, **common)
-    else:
-        fitness_k_max = _positive_int(options, 'fitness_k_max', 16)
-        parameters['fitness_k_max'] = fitness_k_max
-        if method == 'wiris-ea':
-            evaluate = WindowedIris(points, turning_radius=r, k_max=fitness_k_max).tour_estimate
-        else:
-            def evaluate(sequence):
-                return solve_dtp(points, sequence, turning_radius=r, k_max=fitness_k_max,
-                                 gap_tolerance=0.0).cost
-        result = evolve(population, ea, evaluate=evaluate, **common)
-    return result, parameters
