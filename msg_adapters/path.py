@@ -59,6 +59,13 @@ def poses_to_path(poses, header, types: MessageTypes):
 
 
 def waypoints_to_pose_array(points, headings, header, types: MessageTypes):
-    """Return a geometry_msgs/msg/PoseArray of targets (N, 2) with headings (N,) in radians."""
+    """
+    Return a geometry_msgs/msg/PoseArray of targets (N, 2) with headings (N,) in radians.
+
+    :raises ValueError: if there are not as many headings as points, or one is not finite.
+    """
+    if len(points) != len(headings):
+        raise ValueError(f'waypoints need one heading per point; got {len(points)} points '
+                         f'and {len(headings)} headings')
     poses = [_pose(types, x, y, yaw) for (x, y), yaw in zip(points, headings)]
     return types.PoseArray(header=header, poses=poses)

@@ -19,8 +19,17 @@ import math
 
 
 def yaw_to_quaternion(yaw: float) -> tuple:
-    """Return (x, y, z, w) of the unit quaternion for a rotation of ``yaw`` radians about z."""
-    half = 0.5 * float(yaw)
+    """
+    Return (x, y, z, w) of the unit quaternion for a rotation of ``yaw`` radians about z.
+
+    The yaw is wrapped to [-pi, pi) first, so w >= 0 (one quaternion per heading).
+
+    :raises ValueError: if ``yaw`` is not finite.
+    """
+    yaw = float(yaw)
+    if not math.isfinite(yaw):
+        raise ValueError(f'yaw must be finite; got {yaw!r}')
+    half = 0.5 * (yaw - 2.0 * math.pi * math.floor((yaw + math.pi) / (2.0 * math.pi)))
     return 0.0, 0.0, math.sin(half), math.cos(half)
 
 

@@ -15,7 +15,7 @@
 
 import math
 
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 import numpy as np
 from ompl import base as ob
@@ -124,6 +124,11 @@ radius = st.floats(0.05, 5.0)
 @given(coord, coord, angle, coord, coord, angle, radius, coord, coord, angle)
 def test_invariances(x1, y1, t1, x2, y2, t2, r, tx, ty, rot):
     """Length is invariant to rigid motions, mirroring and reversal, and lies in its bounds."""
+    # Dubins length is discontinuous: a move that rounds a separation far below the
+    # coordinates' ulp changes the geometry, so such pairs are left out.
+    separation = math.hypot(x2 - x1, y2 - y1)
+    assume(separation == 0.0 or separation > 1e-9 * (1.0 + abs(tx) + abs(ty) + abs(x1)
+                                                      + abs(y1) + abs(x2) + abs(y2)))
     base = dubins_length((x1, y1, t1), (x2, y2, t2), r)
     c, s = math.cos(rot), math.sin(rot)
 
@@ -145,13 +150,17 @@ def test_samples_follow_the_maneuver(x1, y1, t1, x2, y2, t2, r, step):
     """
     Samples follow the maneuver.
 
-    They start and end exactly at the configurations, lie `step` apart along a
-    continuous curve of the reported length, and their headings match the motion.
+    They start and end exactly at the configurations (yaw wrapped to [-pi, pi)), lie
+    `step` apart along a continuous curve of the reported length, and their headings match
+    the motion.
     """
     length = dubins_length((x1, y1, t1), (x2, y2, t2), r)
     poses = sample_maneuver((x1, y1, t1), (x2, y2, t2), r, step)
-    assert tuple(poses[0]) == (x1, y1, t1)
-    assert tuple(poses[-1]) == (x2, y2, t2)
+    assert tuple(poses[0, :2]) == (x1, y1)
+    assert tuple(poses[-1, :2]) == (x2, y2)
+    assert np.all((-math.pi <= poses[:, 2]) & (poses[:, 2] < math.pi))
+    for pose, yaw in ((poses[0], t1), (poses[-1], t2)):
+        assert abs(math.remainder(pose[2] - yaw, 2 * math.pi)) <= 1e-12
     assert len(poses) == max(math.ceil(length / step - 1e-9), 1) + 1
     chords = np.hypot(*np.diff(poses[:, :2], axis=0).T)
     # A chord never exceeds its arc (step); the polyline approaches the length.

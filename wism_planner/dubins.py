@@ -363,10 +363,10 @@ def _sample_maneuver(x1, y1, theta1, x2, y2, theta2, turning_radius, step, steer
         out[i, 2] = pth - TWO_PI * np.floor((pth + math.pi) / TWO_PI)
     out[0, 0] = x1
     out[0, 1] = y1
-    out[0, 2] = theta1
+    out[0, 2] = theta1 - TWO_PI * np.floor((theta1 + math.pi) / TWO_PI)
     out[n_samples - 1, 0] = x2
     out[n_samples - 1, 1] = y2
-    out[n_samples - 1, 2] = theta2
+    out[n_samples - 1, 2] = theta2 - TWO_PI * np.floor((theta2 + math.pi) / TWO_PI)
     return out
 
 
@@ -450,9 +450,9 @@ def sample_maneuver(start, end, turning_radius: float, step: float) -> np.ndarra
     """
     Return poses (x, y, theta) every ``step`` metres along the shortest maneuver.
 
-    The first row is ``start`` and the last row is ``end``, exactly as given; the
-    rows between are ``step`` metres apart along the path (the last gap is shorter)
-    with headings wrapped to [-pi, pi).
+    The first row is ``start`` and the last row is ``end`` (their positions exactly
+    as given); the rows between are ``step`` metres apart along the path (the last gap
+    is shorter).  Every heading is wrapped to [-pi, pi), the ROS convention.
 
     :raises ValueError: on non-finite input or a non-positive step.
     """
