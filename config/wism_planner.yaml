@@ -4,13 +4,15 @@
     time_limit: 5.0            # s, total budget from receipt of the targets to the path
     turning_radius: 1.0        # m, minimum turning radius of the vehicle
     path_resolution: 0.1       # m, spacing of the poses of the published path
+    max_path_poses: 100000     # most poses in the path; a longer tour is sampled coarser
     frame_id: map              # frame of the outputs when the input header has none
-    cost_rate: 10.0            # Hz, most best_cost messages per second while planning
+    cost_rate: 10.0            # Hz, most best_cost / best_estimate messages per second
     population_size: 100       # EA population size N (paper)
     tournament_size: 3         # EA tournament size t (paper)
     mutation_probability: 0.8  # EA mutation probability p_m (paper)
     elite_size: 20             # EA elite size e (paper), < population_size
     k_max: 1024                # finest heading resolution of the final IRIS (paper)
-    method: wism-ea            # wism-ea, iwism-ea, mwism-ea, wiris-ea, iris-ea, baseline, aa, sa
+    method: awism-ea           # awism-ea, wism-ea, iwism-ea, mwism-ea, wiris-ea, iris-ea,
+                               # baseline, aa, sa
     seed: -1                   # -1: a fresh random seed per run
     model_path: ''             # surrogate model (.npz); empty: the shipped model (read-only)

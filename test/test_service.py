@@ -35,12 +35,12 @@ class Recorder:
         self.logs = []
         self.done = threading.Event()
 
-    def on_result(self, request, tour):
-        self.results.append((time.perf_counter(), request, tour))
+    def on_result(self, request, tour, poses):
+        self.results.append((time.perf_counter(), request, tour, poses))
         self.done.set()
 
-    def on_progress(self, request, cost):
-        self.progress.append((time.perf_counter(), cost))
+    def on_progress(self, request, event):
+        self.progress.append((time.perf_counter(), event))
 
     def on_log(self, level, message):
         self.logs.append((level, message))
@@ -105,9 +105,11 @@ def test_a_target_set_is_planned_and_reported(service):
     assert svc.submit(points, 'odom') == 'queued'
     assert recorder.done.wait(30.0)
     wait_idle(svc)
-    (_, request, tour), = recorder.results
+    (_, request, tour, _), = recorder.results
     assert request.frame_id == 'odom' and sorted(tour.sequence) == list(range(30))
-    assert recorder.progress and all(np.isfinite(c) for _, c in recorder.progress)
+    costs = [event.best_cost for _, event in recorder.progress]
+    assert costs and all(np.isfinite(c) for c in costs)
+    assert all(b <= a for a, b in zip(costs, costs[1:])) and costs[-1] >= tour.cost
     infos = [m for level, m in recorder.logs if level == 'info']
     assert any(m.startswith('planning 30 targets') for m in infos)
     assert any(m.startswith('planned 30 targets: cost') for m in infos)
@@ -149,7 +151,7 @@ def test_a_new_set_preempts_the_running_plan(service):
     t0 = time.perf_counter()
     svc.submit(second, 'map')
     assert recorder.done.wait(30.0)
-    (t_result, request, tour), = recorder.results
+    (t_result, request, tour, _), = recorder.results
     assert len(tour.sequence) == 40
     # The second plan had its whole 0.5 s: the first one let go quickly.
     assert t_result - t0 < 0.5 + 1.0

@@ -20,13 +20,20 @@ A thin layer over :class:`wism_planner.service.PlanningService`: it declares the
 parameters, converts messages with :mod:`msg_adapters` and publishes what the
 service reports.  Subscribes ``targets`` (geometry_msgs/PoseArray) and
 ``targets_polygon`` (geometry_msgs/PolygonStamped); publishes ``path``
-(nav_msgs/Path) and ``waypoints`` (geometry_msgs/PoseArray), both latched, and
-``best_cost`` (std_msgs/Float64); serves ``~/cancel`` (std_srvs/Trigger).
+(nav_msgs/Path), ``waypoints`` (geometry_msgs/PoseArray) and ``markers``
+(visualization_msgs/MarkerArray), all latched, ``best_cost`` (std_msgs/Float64: the
+true length of the best tour so far, non-increasing, last the published path's) and
+``best_estimate`` (std_msgs/Float64: the EA's surrogate estimate); serves
+``~/cancel`` (std_srvs/Trigger).
 """
+
+import math
+
 
 from geometry_msgs.msg import PolygonStamped, PoseArray
 from msg_adapters import (polygon_to_points, pose_array_to_points, poses_to_path,
-                          rclpy_message_types, waypoints_to_pose_array)
+                          rclpy_marker_types, rclpy_message_types, tour_markers,
+                          waypoints_to_pose_array)
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
@@ -37,6 +44,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from .service import PARAMETERS, PlanningService
 
@@ -72,6 +80,7 @@ class WismPlannerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('wism_planner', **kwargs)
         self._types = rclpy_message_types()
+        self._marker_types = rclpy_marker_types()
         values = {}
         for name, spec in PARAMETERS.items():
             value = self.declare_parameter(name, spec.default, _descriptor(name, spec)).value
@@ -81,7 +90,9 @@ class WismPlannerNode(Node):
             values[name] = value
         self._path_publisher = self.create_publisher(Path, 'path', LATCHED)
         self._waypoints_publisher = self.create_publisher(PoseArray, 'waypoints', LATCHED)
+        self._markers_publisher = self.create_publisher(MarkerArray, 'markers', LATCHED)
         self._cost_publisher = self.create_publisher(Float64, 'best_cost', 10)
+        self._estimate_publisher = self.create_publisher(Float64, 'best_estimate', 10)
         self._service = PlanningService(values, on_result=self._publish_tour,
                                         on_progress=self._publish_cost, on_log=self._log)
         self.add_pre_set_parameters_callback(self._integers_to_doubles)
@@ -144,23 +155,36 @@ class WismPlannerNode(Node):
     def _header(self, frame_id):
         return Header(stamp=self.get_clock().now().to_msg(), frame_id=frame_id)
 
-    def _publish_cost(self, request, cost):
-        if self.context.ok():
-            self._cost_publisher.publish(Float64(data=float(cost)))
+    def _publish_cost(self, request, event):
+        if not self.context.ok():
+            return
+        if math.isfinite(event.best_cost):
+            self._cost_publisher.publish(Float64(data=float(event.best_cost)))
+        if math.isfinite(event.best_estimate):
+            self._estimate_publisher.publish(Float64(data=float(event.best_estimate)))
 
-    def _publish_tour(self, request, tour):
+    def _publish_tour(self, request, tour, poses):
         if not self.context.ok():
             return
         header = self._header(request.frame_id)
-        poses = tour.sample(request.parameters['path_resolution'])
+        ordered = tour.points[tour.sequence]
         self._path_publisher.publish(poses_to_path(poses, header, self._types))
         self._waypoints_publisher.publish(waypoints_to_pose_array(
-            tour.points[tour.sequence], tour.headings, header, self._types))
+            ordered, tour.headings, header, self._types))
+        self._markers_publisher.publish(tour_markers(
+            ordered, tour.headings, poses, header, self._marker_types,
+            size=tour.turning_radius))
         self._cost_publisher.publish(Float64(data=float(tour.cost)))
 
     def _log(self, level, message):
+        # One call line per severity: rclpy raises when a line logs at two.
         logger = self.get_logger()
-        {'info': logger.info, 'warning': logger.warning, 'error': logger.error}[level](message)
+        if level == 'error':
+            logger.error(message)
+        elif level == 'warning':
+            logger.warning(message)
+        else:
+            logger.info(message)
 
     def shutdown(self) -> None:
         """Cancel the running plan and join the planning thread."""

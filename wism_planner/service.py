@@ -22,19 +22,22 @@ cancelled plan); a set identical to the one being planned or last planned (same
 frame, points and parameters) is ignored, so a topic republished at 1 Hz does not
 restart the planner.  Parameters are validated here, one by one and together, and
 apply to the next run.  Results, progress (rate-limited) and log lines go to
-callbacks; the ROS node turns them into messages.
+callbacks; the ROS node turns them into messages.  A callback that raises is
+logged and never stops the worker.
 """
 
 from dataclasses import dataclass
 import math
 import threading
 import time
+import traceback
 
 import numpy as np
 
 from .dtp import check_points
 from .ea import EAParameters
-from .solver import EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS, warm_up
+from .solver import (DEFAULT_METHOD, EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS,
+                     warm_up)
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
 # planned): the final headings alone take about 6 ms per target.
@@ -65,16 +68,20 @@ PARAMETERS = {
                                     1e-6, 1e6),
     'path_resolution': ParameterSpec(0.1, 'Spacing of the poses of the published path [m]',
                                      1e-4, 1e4),
+    'max_path_poses': ParameterSpec(100000, 'Most poses in the published path; a longer '
+                                            'tour is sampled more coarsely (with a warning)',
+                                    2, 10000000),
     'frame_id': ParameterSpec('map', 'Frame of the outputs when the input header has none'),
-    'cost_rate': ParameterSpec(10.0, 'Most best_cost messages per second while planning '
-                                     '[Hz]; 0 publishes only the final cost', 0.0, 1000.0),
+    'cost_rate': ParameterSpec(10.0, 'Most best_cost / best_estimate messages per second '
+                                     'while planning [Hz]; 0 publishes only the final cost',
+                               0.0, 1000.0),
     'population_size': ParameterSpec(100, 'EA population size N', 2, 100000),
     'tournament_size': ParameterSpec(3, 'EA tournament size t (<= population_size)', 1, 100000),
     'mutation_probability': ParameterSpec(0.8, 'EA probability of mutation instead of '
                                                'crossover p_m', 0.0, 1.0),
     'elite_size': ParameterSpec(20, 'EA elite size e (< population_size)', 0, 99999),
     'k_max': ParameterSpec(1024, 'Finest heading resolution of the final IRIS', 1, 1 << 20),
-    'method': ParameterSpec('wism-ea', 'Planner: ' + ', '.join(METHODS), choices=METHODS),
+    'method': ParameterSpec(DEFAULT_METHOD, 'Planner: ' + ', '.join(METHODS), choices=METHODS),
     'seed': ParameterSpec(-1, 'Random seed; -1 draws a fresh one per run', -1, 2**31 - 1),
     'model_path': ParameterSpec('', 'Surrogate model file (.npz); empty: the shipped model',
                                 read_only=True),
@@ -147,20 +154,23 @@ class PlanningService:
     Plans target sets on one worker thread; the newest request preempts the others.
 
     :param parameters: initial parameter values (validated; defaults for the rest).
-    :param on_result: called as ``on_result(request, tour)`` for every finished plan.
-    :param on_progress: called as ``on_progress(request, best_estimate)`` at most
-        ``cost_rate`` times per second while the EA improves.
+    :param on_result: called as ``on_result(request, tour, poses)`` for every finished
+        plan; ``poses`` is the sampled path, (M, 3) rows of x, y (m), yaw (rad).
+    :param on_progress: called as ``on_progress(request, event)`` with a
+        :class:`~wism_planner.solver.PlanProgress` at most ``cost_rate`` times per
+        second (the final cost comes with the result).
     :param on_log: called as ``on_log(level, message)``, level 'info', 'warning' or
         'error'.
     :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
-        before the first real request (which waits for it, queued).
+        before the first real request (which waits for it, queued; its budget starts
+        when planning can start).
     """
 
     def __init__(self, parameters: dict | None = None, *, on_result=None, on_progress=None,
                  on_log=None, warm_up: bool = True):
         self._parameters = check_parameters(parameters or {})
-        self._on_result = on_result or (lambda request, tour: None)
-        self._on_progress = on_progress or (lambda request, cost: None)
+        self._on_result = on_result or (lambda request, tour, poses: None)
+        self._on_progress = on_progress or (lambda request, event: None)
         self._on_log = on_log or (lambda level, message: None)
         self._warm_up = warm_up
         self._lock = threading.Condition()
@@ -170,6 +180,7 @@ class PlanningService:
         self._cancel = threading.Event()
         self._stopping = False
         self._ready = threading.Event()
+        self._ready_at = -math.inf
         self._thread = threading.Thread(target=self._run, name='wism_planner', daemon=True)
         self.completed = 0
         self.cancelled = 0
@@ -229,7 +240,7 @@ class PlanningService:
         try:
             pts = check_points(points)
         except ValueError as error:
-            self._on_log('error', f'target set rejected: {error}')
+            self._log_error(f'target set rejected: {error}')
             return f'rejected: {error}'
         with self._lock:
             if self._stopping:
@@ -253,8 +264,9 @@ class PlanningService:
         """
         Stop the running plan and drop a waiting one; True if there was one.
 
-        The cancelled set still counts as the last one planned: republishing it does
-        not restart the planner, a different set (or changed parameters) does.
+        True means nothing is delivered for it.  The cancelled set still counts as the
+        last one planned: republishing it does not restart the planner, a different
+        set (or changed parameters) does.
         """
         with self._lock:
             had = self._current is not None or self._pending is not None
@@ -264,14 +276,35 @@ class PlanningService:
         return had
 
     def shutdown(self, timeout: float = 5.0) -> None:
-        """Cancel everything and join the worker thread."""
+        """Cancel everything and join the worker thread (a plan stops within 0.1 s)."""
         with self._lock:
             self._stopping = True
             self._pending = None
             self._cancel.set()
             self._lock.notify_all()
-        if self._thread.is_alive():
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout)
+
+    # Callbacks: each severity on its own line (rclpy keys log calls by their line), and
+    # a raising callback only costs its message.
+
+    def _log_info(self, message):
+        try:
+            self._on_log('info', message)
+        except Exception:  # noqa: B902 - a broken logger must not stop planning
+            pass
+
+    def _log_warning(self, message):
+        try:
+            self._on_log('warning', message)
+        except Exception:  # noqa: B902 - a broken logger must not stop planning
+            pass
+
+    def _log_error(self, message):
+        try:
+            self._on_log('error', message)
+        except Exception:  # noqa: B902 - a broken logger must not stop planning
+            pass
 
     # The worker's side.
 
@@ -280,9 +313,10 @@ class PlanningService:
             try:
                 seconds = warm_up(self._parameters['method'],
                                   self._parameters['model_path'] or None)
-                self._on_log('info', f'ready (kernels loaded in {seconds:.1f} s)')
+                self._log_info(f'ready (kernels loaded in {seconds:.1f} s)')
             except Exception as error:  # noqa: B902 - the node must survive a broken model
-                self._on_log('error', f'warm-up failed: {error}')
+                self._log_error(f'warm-up failed: {error}')
+        self._ready_at = time.perf_counter()
         self._ready.set()
         while True:
             with self._lock:
@@ -296,8 +330,8 @@ class PlanningService:
                 self._cancel.clear()
             try:
                 self._plan(request)
-            except Exception as error:  # noqa: B902 - log and keep serving
-                self._on_log('error', f'planning failed: {error}')
+            except Exception:  # noqa: B902 - log and keep serving
+                self._log_error('planning failed unexpectedly:\n' + traceback.format_exc())
                 with self._lock:
                     self._last_key = None
             finally:
@@ -307,21 +341,30 @@ class PlanningService:
     def _plan(self, request):
         p = request.parameters
         n = len(request.points)
-        budget = p['time_limit'] - (time.perf_counter() - request.received)
-        self._on_log('info', f'planning {n} targets in frame {request.frame_id!r}, budget '
-                             f'{p["time_limit"]:g} s, method {p["method"]}')
+        # A set queued during the warm-up gets its whole budget from when planning can
+        # start; otherwise the budget counts from its receipt.
+        start = max(request.received, self._ready_at)
+        budget = p['time_limit'] - (time.perf_counter() - start)
+        if budget <= 0.0:
+            budget = 1e-3
+        self._log_info(f'planning {n} targets in frame {request.frame_id!r}: budget '
+                       f'{budget:.3f} s of time_limit {p["time_limit"]:g} s, method '
+                       f'{p["method"]}')
         if n > 3 and p['time_limit'] < _SECONDS_PER_TARGET * n:
-            self._on_log('warning', f'{n} targets in {p["time_limit"]:g} s is a tight budget '
-                                    f'(about {_SECONDS_PER_TARGET * n:g} s or more gives a good '
-                                    'tour); planning anyway')
+            self._log_warning(f'{n} targets in {p["time_limit"]:g} s is a tight budget '
+                              f'(about {_SECONDS_PER_TARGET * n:g} s or more gives a good '
+                              'tour); planning anyway')
         rate = p['cost_rate']
-        last = [-math.inf]
+        last = {'time': -math.inf}
 
         def on_progress(event):
             now = time.perf_counter()
-            if rate > 0 and now - last[0] >= 1.0 / rate:
-                last[0] = now
-                self._on_progress(request, event.best_estimate)
+            if rate > 0 and now - last['time'] >= 1.0 / rate:
+                last['time'] = now
+                try:
+                    self._on_progress(request, event)
+                except Exception:  # noqa: B902 - a broken subscriber must not stop planning
+                    self._log_error('progress callback failed:\n' + traceback.format_exc())
 
         options = {'k_max': p['k_max']}
         if p['method'] in EA_METHODS:
@@ -334,26 +377,57 @@ class PlanningService:
         elif p['method'] != 'baseline':
             options = {}
         try:
-            tour = plan_tour(request.points, time_limit=max(budget, 1e-3),
+            tour = plan_tour(request.points, time_limit=budget,
                              turning_radius=p['turning_radius'], method=p['method'],
                              seed=None if p['seed'] < 0 else p['seed'],
                              on_progress=on_progress, should_stop=self._cancel.is_set,
                              **options)
         except ValueError as error:
-            self._on_log('error', f'target set rejected: {error}')
-            return
-        if self._cancel.is_set():
-            self.cancelled += 1
-            self._on_log('info', f'plan for {n} targets cancelled after '
-                                 f'{time.perf_counter() - request.received:.2f} s')
+            self._log_error(f'target set rejected: {error}')
             return
         for duplicate, kept in tour.merged:
-            self._on_log('warning', f'target {duplicate} duplicates target {kept}; '
-                                    'they are visited together')
+            self._log_warning(f'target {duplicate} duplicates target {kept}; they are '
+                              'visited together')
+        for warning in tour.warnings:
+            self._log_warning(warning)
+        poses = self._path(tour, p)
+        with self._lock:
+            # Decided under the lock cancel() takes: either it came first and nothing is
+            # delivered, or this run is no longer current and cancel() answers False.
+            cancelled = self._cancel.is_set()
+            if not cancelled:
+                self._current = None
+        if cancelled:
+            self.cancelled += 1
+            self._log_info(f'plan for {n} targets cancelled after '
+                           f'{time.perf_counter() - request.received:.2f} s')
+            return
         self.completed += 1
-        self._on_result(request, tour)
+        try:
+            self._on_result(request, tour, poses)
+        except Exception:  # noqa: B902 - a failed publish must not stop planning
+            self._log_error('publishing the tour failed:\n' + traceback.format_exc())
         bound = 'no lower bound' if math.isnan(tour.lower_bound) else \
             f'lower bound {tour.lower_bound:.3f} m, gap {100 * tour.gap:.2f} %'
-        self._on_log('info', f'planned {n} targets: cost {tour.cost:.3f} m, {bound}, '
-                             f'{tour.generations} generations, {tour.evaluations} evaluations, '
-                             f'{time.perf_counter() - request.received:.2f} s')
+        self._log_info(f'planned {n} targets: cost {tour.cost:.3f} m, {bound}, '
+                       f'{tour.generations} generations, {tour.evaluations} evaluations, '
+                       f'{time.perf_counter() - request.received:.2f} s, stopped on '
+                       f'{tour.stop_reason}')
+
+    def _path(self, tour, p):
+        """Sample the tour every path_resolution m, coarser if max_path_poses needs it."""
+        step = p['path_resolution']
+        # Each leg gives ceil(length / step) poses at most, plus one.
+        needed = tour.cost / step + 2 * len(tour.sequence)
+        if needed > p['max_path_poses']:
+            budget = p['max_path_poses'] - 2 * len(tour.sequence)
+            step = tour.cost / budget if budget > 0 else math.inf
+            if not math.isfinite(step):
+                self._log_warning(f'{len(tour.sequence)} targets need more than '
+                                  f'max_path_poses = {p["max_path_poses"]} poses; the path '
+                                  'holds the targets alone')
+                return tour.sample(max(tour.cost, 1.0) * 2.0)
+            self._log_warning(f'the {tour.cost:.1f} m tour at path_resolution '
+                              f'{p["path_resolution"]:g} m would exceed max_path_poses = '
+                              f'{p["max_path_poses"]}; sampled every {step:.4g} m')
+        return tour.sample(step)
