@@ -38,6 +38,8 @@ from .etsp import solve_atsp
 # seconds per arc to build and hand it to LKH, or it is not attempted.
 _MAX_ARCS = 10 ** 8
 _SECONDS_PER_ARC = 1e-7
+# Arcs per block of the matrix computation, between deadline checks.
+_BLOCK_ARCS = 250_000
 # Noon-Bean weights: arcs scaled to at most this, M added to inter-cluster arcs.
 _ARC_SCALE = 1e5
 
@@ -104,8 +106,15 @@ def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 
         return None
     angles = TWO_PI * np.arange(k) / k
     states = np.column_stack([np.repeat(pts, k, axis=0), np.tile(angles, n)])
-    a, b = np.meshgrid(np.arange(m), np.arange(m), indexing='ij')
-    cost = dubins_lengths(states[a.ravel()], states[b.ravel()], r).reshape(m, m)
+    # Row blocks of the arc matrix, with a deadline check between them (~10 ms each).
+    cost = np.empty((m, m))
+    block = max(1, _BLOCK_ARCS // m)
+    for first in range(0, m, block):
+        if deadline.expired():
+            return None
+        rows = states[first:first + block]
+        cost[first:first + block] = dubins_lengths(
+            np.repeat(rows, m, axis=0), np.tile(states, (len(rows), 1)), r).reshape(-1, m)
     cluster = np.arange(m) // k
     # Noon-Bean: a zero-cost cycle through each cluster's states; an arc leaving state
     # j of a cluster costs what the GTSP arc from the next state of its cycle does, + M.

@@ -46,10 +46,16 @@ _POLISH_MIN_STEP = 1e-7
 # of the dynamic program): the polish costs about this many per target, and a first
 # guess of the seconds per unit (later ones use the rate measured in the run).
 _POLISH_UNITS_PER_TARGET = 1000
-_UPPER_BOUND_SECONDS_PER_UNIT = 1e-7
-# A lower-bound iteration's work is its count of dirty interval pairs (one DIP each);
-# a first guess of the seconds per pair (later ones use the measured rate).
-_LOWER_BOUND_SECONDS_PER_PAIR = 2e-6
+_UPPER_BOUND_SECONDS_PER_UNIT = 6e-8
+# Predictions from a measured rate are taken this much longer (the rate grows with the
+# number of intervals).
+_PREDICTION_SAFETY = 1.1
+# A lower-bound iteration's work, in units of one step of its shortest walk: a DIP for
+# every dirty interval pair (worth this many steps) and the walk over all pairs, once
+# per state of its starting location; a first guess of the seconds per unit (later
+# ones use the measured rate).
+_DIP_UNITS = 20
+_LOWER_BOUND_SECONDS_PER_UNIT = 1e-7
 # Sweeps over all headings per polish step size.
 _POLISH_SWEEPS = 3
 
@@ -394,8 +400,12 @@ class _IrisState:
         self.capacity = cap
 
     def lower_bound_work(self):
-        """Return the next lower bound's work: the interval pairs it recomputes."""
-        return int(_dirty_pairs(self.counts, self.dirty, self.closed))
+        """Return the next lower bound's work: DIPs to recompute and the walk's steps."""
+        counts = self.counts
+        following = np.roll(counts, -1) if self.closed else counts[1:]
+        walk = int(np.dot(counts[:len(following)], following))
+        starts = int(counts.min()) if self.closed else 1
+        return _DIP_UNITS * int(_dirty_pairs(counts, self.dirty, self.closed)) + starts * walk
 
     def lower_bound(self):
         _update_edges(self.edges, self.points, self.starts, self.widths, self.counts,
@@ -483,16 +493,16 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         best_cost = _tour_length(unit, best_headings, closed)
     iterations = 0
     seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
-    seconds_per_pair = _LOWER_BOUND_SECONDS_PER_PAIR
+    seconds_per_step = _LOWER_BOUND_SECONDS_PER_UNIT
     resolution = min(4, int(k_max))
     stop_reason = 'k_max'
     while True:
         out_of_time = False
         while True:
-            pairs = state.lower_bound_work()
+            steps = state.lower_bound_work()
             started = time.perf_counter()
             if iterations and best_headings is not None and deadline is not None and \
-                    started + seconds_per_pair * pairs >= deadline:
+                    started + _PREDICTION_SAFETY * seconds_per_step * steps >= deadline:
                 # The bound so far stands: a tour exists, and this iteration would
                 # end after the deadline.
                 out_of_time = True
@@ -500,8 +510,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
                 break
             lower = max(lower, state.lower_bound())
             iterations += 1
-            if pairs:
-                seconds_per_pair = (time.perf_counter() - started) / pairs
+            if steps:
+                seconds_per_step = (time.perf_counter() - started) / steps
             cancelled = should_stop is not None and bool(should_stop())
             if cancelled or (deadline is not None and time.perf_counter() >= deadline):
                 out_of_time = True
@@ -511,7 +521,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         work = state.upper_bound_work()
         if best_headings is not None and (out_of_time or (
                 deadline is not None and
-                time.perf_counter() + seconds_per_unit * work >= deadline)):
+                time.perf_counter() + _PREDICTION_SAFETY * seconds_per_unit * work >= deadline)):
             # A feasible tour exists: another upper bound (a dynamic program over every
             # interval and a polish, ~0.6 s at n = 5000) would overrun the budget.
             stop_reason = 'cancelled' if cancelled else 'time_limit'

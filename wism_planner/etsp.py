@@ -55,6 +55,9 @@ _CHILD = (
 # without the subgradient ascent, which at n = 2000 takes 6 s by itself.
 _LKH_SEARCH_SHARE = 0.7
 _LKH_FAST_EUCLIDEAN = 'CANDIDATE_SET_TYPE = DELAUNAY\nSUBGRADIENT = NO\n'
+# Rows of a weight matrix written as text between deadline checks (~0.1 s at 2400
+# columns).
+_TEXT_ROWS = 100
 # Nearest neighbours per target for the local search.
 _NEIGHBOURS = 10
 # Local-search move attempts per kernel call (about a millisecond).
@@ -157,7 +160,15 @@ def solve_atsp(weights, runs: int = 1, deadline: Deadline | None = None):
     scale = _LKH_SCALE / top if top > 0 else 1.0
     matrix = np.rint(weights * scale).astype(np.int64)
     kind = 'TSP' if np.array_equal(matrix, matrix.T) else 'ATSP'
-    rows = '\n'.join(' '.join(map(str, row)) for row in matrix.tolist())
+    # Writing a large matrix as text takes seconds: check the deadline between blocks.
+    deadline = deadline or Deadline()
+    blocks = []
+    for first in range(0, n, _TEXT_ROWS):
+        if deadline.expired():
+            return None
+        blocks.append('\n'.join(' '.join(map(str, row))
+                                for row in matrix[first:first + _TEXT_ROWS].tolist()))
+    rows = '\n'.join(blocks)
     problem = (f'TYPE : {kind}\nDIMENSION : {n}\nEDGE_WEIGHT_TYPE : EXPLICIT\n'
                f'EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{rows}\nEOF\n')
     with LkhRun(problem, n, runs, deadline) as run:
@@ -448,4 +459,3 @@ def euclidean_tour(points, deadline: Deadline | None = None) -> np.ndarray:
             if _improve(pts, tour, pos, neighbours, active, cursor, _CHUNK_STEPS, scratch):
                 break
     return start_at_zero(tour)
-
