@@ -23,6 +23,7 @@ training data and fits the window-cost model.
 
 import argparse
 import json
+import math
 from pathlib import Path
 import sys
 
@@ -129,7 +130,7 @@ def dtp_main(argv=None) -> int:
 
 def plan_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``wism-plan``."""
-    from .solver import METHODS
+    from .solver import DEFAULT_METHOD, METHODS
 
     parser = argparse.ArgumentParser(
         prog='wism-plan',
@@ -152,8 +153,8 @@ def plan_parser() -> argparse.ArgumentParser:
                         help='total budget in seconds, final headings included (default 5)')
     parser.add_argument('--turning-radius', type=float, default=1.0,
                         help='minimum turning radius in metres (default 1.0)')
-    parser.add_argument('--method', choices=METHODS, default='wism-ea',
-                        help='planner (default wism-ea)')
+    parser.add_argument('--method', choices=METHODS, default=DEFAULT_METHOD,
+                        help=f'planner (default {DEFAULT_METHOD})')
     parser.add_argument('--samples', type=int, default=None,
                         help='headings per target for --method sa (default 8)')
     parser.add_argument('--max-evaluations', type=int, default=None,
@@ -183,8 +184,10 @@ def plan_main(argv=None) -> int:
 
     def on_progress(event):
         state['last'] = event
+        estimate = '' if math.isnan(event.best_estimate) else \
+            f', estimate {event.best_estimate:.3f} m, generation {event.generation}'
         bar.move_to(min(event.elapsed, bar.total),
-                    f'best estimate {event.best_estimate:.3f} m, generation {event.generation}')
+                    f'{event.phase}: best {event.best_cost:.3f} m{estimate}')
 
     options = {}
     if args.samples is not None:
@@ -234,6 +237,8 @@ def plan_main(argv=None) -> int:
         for duplicate, kept in tour.merged:
             print(f'note: target {duplicate} duplicates target {kept}; visited together',
                   file=sys.stderr)
+        for warning in tour.warnings:
+            print(f'warning: {warning}', file=sys.stderr)
         print(tour.summary())
     return 0
 

@@ -13,7 +13,12 @@
 # limitations under the License.
 
 
-"""Target sets: the paper's random instances and target files (``x y`` or ``id x y`` rows)."""
+"""
+Target sets: the paper's random instances, our stress cases and target files.
+
+Target files hold ``x y`` or ``id x y`` rows.  Lengths are in turning radii where
+the functions say so (scale them by the vehicle's turning radius).
+"""
 
 import math
 import re
@@ -35,6 +40,61 @@ def random_instance(n: int, density: float = 1.0, seed=None) -> np.ndarray:
         raise ValueError(f'density must be a positive finite number; got {density!r}')
     side = math.sqrt(int(n) / density)
     return np.random.default_rng(seed).uniform(-side / 2, side / 2, (int(n), 2))
+
+
+def _positive_count(name, value):
+    if isinstance(value, bool) or int(value) != value or value < 1:
+        raise ValueError(f'{name} must be a positive integer; got {value!r}')
+    return int(value)
+
+
+def _positive_length(name, value):
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f'{name} must be a positive finite number; got {value!r}')
+    return value
+
+
+def clustered_instance(clusters: int, per_cluster: int, spacing: float = 0.01,
+                       density: float = 1.0, seed=None) -> np.ndarray:
+    """
+    Return tight clusters: ``per_cluster`` targets ``spacing`` apart around random centres.
+
+    The centres are a :func:`random_instance` of ``clusters`` at ``density``; each
+    cluster's targets lie on a small random grid of pitch ``spacing`` (turning radii).
+    """
+    clusters = _positive_count('clusters', clusters)
+    per_cluster = _positive_count('per_cluster', per_cluster)
+    spacing = _positive_length('spacing', spacing)
+    rng = np.random.default_rng(seed)
+    centres = random_instance(clusters, density, rng)
+    side = math.ceil(math.sqrt(per_cluster))
+    grid = np.stack(np.divmod(np.arange(side * side), side), axis=1) * spacing
+    points = [centre + grid[rng.permutation(side * side)[:per_cluster]] for centre in centres]
+    return np.concatenate(points)
+
+
+def collinear_instance(n: int, spacing: float = 0.01) -> np.ndarray:
+    """Return ``n`` targets on the x axis, ``spacing`` turning radii apart."""
+    n = _positive_count('n', n)
+    spacing = _positive_length('spacing', spacing)
+    return np.stack([np.arange(n) * spacing, np.zeros(n)], axis=1)
+
+
+def survey_instance(rows: int, per_row: int, along: float = 0.3,
+                    between: float = 0.4) -> np.ndarray:
+    """
+    Return survey rows: ``rows`` parallel lines of ``per_row`` targets.
+
+    Targets are ``along`` turning radii apart within a row and rows ``between`` apart,
+    as a lawn-mower coverage pattern gives them.
+    """
+    rows = _positive_count('rows', rows)
+    per_row = _positive_count('per_row', per_row)
+    along = _positive_length('along', along)
+    between = _positive_length('between', between)
+    y, x = np.divmod(np.arange(rows * per_row), per_row)
+    return np.stack([x * along, y * between], axis=1).astype(np.float64)
 
 
 class TargetFileError(ValueError):

@@ -60,6 +60,13 @@ DEFAULT_METHOD = 'awism-ea'
 EA_METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea')
 SURROGATE_METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea')
 PHASES = ('construct', 'lkh', 'search', 'final')
+# The phases each method reports through on_progress, in order ('lkh' only when LKH's
+# tour arrives in time; 'aa' and 'sa' report none).
+METHOD_PHASES = {
+    **dict.fromkeys(('awism-ea', 'iwism-ea', 'mwism-ea'), PHASES),
+    **dict.fromkeys(('wism-ea', 'wiris-ea', 'iris-ea'), ('construct', 'search', 'final')),
+    'baseline': ('construct', 'lkh', 'final'), 'aa': (), 'sa': (),
+}
 _EA_OPTIONS = {'population_size', 'tournament_size', 'mutation_probability', 'elite_size',
                'k_max', 'final_gap_tolerance', 'max_generations', 'max_evaluations',
                'paper_timing', 'model', 'cache_size', 'fitness_k_max'}
@@ -71,6 +78,11 @@ _OPTIONS = {
 # reserve is capped at a quarter of the budget (IRIS is anytime).
 _IRIS_SECONDS_PER_TARGET = 0.006
 _IRIS_SHARE = 0.25
+# From this many targets on the EA barely moves in seconds while IRIS still shortens
+# the incumbent by percents: the cap rises to _IRIS_LARGE_SHARE at _IRIS_LARGE_N.
+_IRIS_SMALL_N = 500
+_IRIS_LARGE_N = 2000
+_IRIS_LARGE_SHARE = 0.8
 # The final IRIS's first iterations cannot be cut (two lower bounds): about this many
 # seconds per target are always reserved for them.
 _IRIS_MIN_SECONDS_PER_TARGET = 5e-6
@@ -79,6 +91,9 @@ _IRIS_MIN_SECONDS_PER_TARGET = 5e-6
 # left out when the budget before the final reserve cannot cover it.
 _EA_SETUP_SECONDS_PER_TARGET = 3e-6
 _EA_SETUP_SECONDS_PER_GENE = 2e-8
+# The exact fitnesses (open IRIS per window, closed IRIS) cost this much per target for
+# the one evaluation that cannot be cut.
+_EXACT_SETUP_SECONDS_PER_TARGET = 6e-4
 # The incumbent's own Euclidean tour may take this share of the budget at most.
 _CONSTRUCT_SHARE = 0.1
 # Quick headings (the incumbent's, and true lengths of the EA's best during the
@@ -464,7 +479,9 @@ class _Run:
             reason = self.final()
             self.stop_reason = 'exact' if reason in ('gap', 'k_max', 'exact') else reason
             return
-        reserve = max(min(_IRIS_SHARE * (self.deadline.end - self.deadline.start),
+        growth = min(max((self.n - _IRIS_SMALL_N) / (_IRIS_LARGE_N - _IRIS_SMALL_N), 0.0), 1.0)
+        share = _IRIS_SHARE + growth * (_IRIS_LARGE_SHARE - _IRIS_SHARE)
+        reserve = max(min(share * (self.deadline.end - self.deadline.start),
                           _IRIS_SECONDS_PER_TARGET * self.n),
                       _IRIS_MIN_SECONDS_PER_TARGET * self.n)
         if method == 'awism-ea' and self.counted():
@@ -500,7 +517,8 @@ class _Run:
         else:
             self.evolve(method, seed, reserve)
         reason = self.final(unbounded=self.parameters.get('paper_timing', False))
-        if method == 'baseline' and self.stop_reason == 'done':
+        if self.stop_reason == 'done':
+            # No search ran (baseline, or awism-ea on a large set): the final IRIS's reason.
             self.stop_reason = reason
         elif reason == 'cancelled':
             self.stop_reason = 'cancelled'
@@ -529,9 +547,14 @@ class _Run:
                                max_generations=max_generations,
                                max_evaluations=max_evaluations)
         evaluator = self._fitness(method)
+        if method == 'awism-ea' and self.n >= _IRIS_LARGE_N and not self.counted():
+            # At this size the EA barely moves in seconds while IRIS still shortens the
+            # incumbent by percents: the final IRIS gets the whole budget.
+            return
         ea_end = self.deadline.end if paper_timing else self.deadline.end - reserve
-        setup = self.n * (_EA_SETUP_SECONDS_PER_TARGET
-                          + _EA_SETUP_SECONDS_PER_GENE * ea.population_size)
+        per_target = _EA_SETUP_SECONDS_PER_TARGET if method in SURROGATE_METHODS else \
+            _EXACT_SETUP_SECONDS_PER_TARGET
+        setup = self.n * (per_target + _EA_SETUP_SECONDS_PER_GENE * ea.population_size)
         if self.deadline.until(ea_end).remaining() < setup:
             # Not even one evaluated population fits: the incumbent goes to the final IRIS.
             if method in ('iwism-ea', 'mwism-ea'):
@@ -596,8 +619,8 @@ class _Run:
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
         self.stop_reason = result.stop_reason
-        if result.stop_reason != 'cancelled' and not np.array_equal(result.sequence,
-                                                                     best['measured']):
+        measured = np.array_equal(result.sequence, best['measured'])
+        if result.stop_reason != 'cancelled' and not measured:
             self.quick_headings(result.sequence)
 
     def _fitness(self, method):
