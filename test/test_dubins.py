@@ -18,7 +18,6 @@ import math
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 import numpy as np
-from ompl import base as ob
 import pytest
 
 from wism_planner.dubins import (dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver,
@@ -26,6 +25,8 @@ from wism_planner.dubins import (dubins_length, dubins_lengths, dubins_maneuver,
 
 
 def ompl_lengths(starts, ends, turning_radius):
+    # OMPL (PyPI ompl) has no rosdep key: colcon test skips these checks without it.
+    ob = pytest.importorskip('ompl.base')
     space = ob.DubinsStateSpace(turning_radius)
     a = space.allocState()
     b = space.allocState()
@@ -127,8 +128,8 @@ def test_invariances(x1, y1, t1, x2, y2, t2, r, tx, ty, rot):
     # Dubins length is discontinuous: a move that rounds a separation far below the
     # coordinates' ulp changes the geometry, so such pairs are left out.
     separation = math.hypot(x2 - x1, y2 - y1)
-    assume(separation == 0.0 or separation > 1e-9 * (1.0 + abs(tx) + abs(ty) + abs(x1)
-                                                      + abs(y1) + abs(x2) + abs(y2)))
+    magnitude = 1.0 + abs(tx) + abs(ty) + abs(x1) + abs(y1) + abs(x2) + abs(y2)
+    assume(separation == 0.0 or separation > 1e-9 * magnitude)
     base = dubins_length((x1, y1, t1), (x2, y2, t2), r)
     c, s = math.cos(rot), math.sin(rot)
 

@@ -15,19 +15,34 @@
 
 import math
 
-from msg_adapters import (MessageTypes, polygon_to_points, pose_array_to_points, poses_to_path,
-                          quaternion_to_yaw, waypoints_to_pose_array, yaw_to_quaternion)
+from msg_adapters import (MarkerTypes, MessageTypes, polygon_to_points, pose_array_to_points,
+                          poses_to_path, quaternion_to_yaw, rclpy_marker_types,
+                          rclpy_message_types, tour_markers, waypoints_to_pose_array,
+                          yaw_to_quaternion)
 import numpy as np
 import pytest
-from rosbags.typesys import get_typestore, Stores
+from support import import_rclpy
 from wism_planner.dtp import solve_dtp, tour_poses
 
-STORE = get_typestore(Stores.ROS2_JAZZY)
+rosbags_typesys = pytest.importorskip('rosbags.typesys')
+STORE = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_JAZZY)
 T = STORE.types
 TYPES = MessageTypes(
     Point=T['geometry_msgs/msg/Point'], Quaternion=T['geometry_msgs/msg/Quaternion'],
     Pose=T['geometry_msgs/msg/Pose'], PoseStamped=T['geometry_msgs/msg/PoseStamped'],
     PoseArray=T['geometry_msgs/msg/PoseArray'], Path=T['nav_msgs/msg/Path'])
+MARKER_TYPES = MarkerTypes(
+    Marker=T['visualization_msgs/msg/Marker'], MarkerArray=T['visualization_msgs/msg/MarkerArray'],
+    Point=T['geometry_msgs/msg/Point'], Pose=T['geometry_msgs/msg/Pose'],
+    Quaternion=T['geometry_msgs/msg/Quaternion'], Vector3=T['geometry_msgs/msg/Vector3'],
+    ColorRGBA=T['std_msgs/msg/ColorRGBA'], Duration=T['builtin_interfaces/msg/Duration'],
+    extra_fields={
+        'texture': T['sensor_msgs/msg/CompressedImage'](
+            header=T['std_msgs/msg/Header'](
+                stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
+            format='', data=np.zeros(0, dtype=np.uint8)),
+        'mesh_file': T['visualization_msgs/msg/MeshFile'](
+            filename='', data=np.zeros(0, dtype=np.uint8))})
 
 
 def header(frame_id='map', sec=12, nanosec=34):
@@ -40,14 +55,25 @@ def round_trip(msg, typename):
     return STORE.deserialize_cdr(STORE.serialize_cdr(msg, typename), typename)
 
 
-@pytest.mark.parametrize('yaw', [0.0, 0.3, -2.0, math.pi, 7.5])
+@pytest.mark.parametrize('yaw', [0.0, 0.3, -2.0, math.pi, -math.pi, 7.5, -7.5, 1e6])
 def test_yaw_quaternion_round_trip(yaw):
-    """Yaw -> unit quaternion about z -> the same yaw (mod 2 pi)."""
+    """Yaw -> the unit quaternion about z with w >= 0 -> the same yaw (mod 2 pi)."""
     x, y, z, w = yaw_to_quaternion(yaw)
     assert (x, y) == (0.0, 0.0)
     assert math.isclose(z * z + w * w, 1.0, rel_tol=1e-12)
+    # q and -q are the same rotation; w >= 0 picks one, as tf2 users compare them.
+    assert w >= 0.0
+    assert math.isclose(abs(z), abs(math.sin(yaw / 2.0)), abs_tol=1e-9)
     back = quaternion_to_yaw(T['geometry_msgs/msg/Quaternion'](x=x, y=y, z=z, w=w))
     assert math.isclose(math.cos(back - yaw), 1.0, abs_tol=1e-12)
+    assert -math.pi <= back <= math.pi
+
+
+@pytest.mark.parametrize('yaw', [math.nan, math.inf, -math.inf])
+def test_a_non_finite_yaw_is_rejected(yaw):
+    """A NaN or infinite heading raises instead of making a NaN quaternion."""
+    with pytest.raises(ValueError, match='yaw'):
+        yaw_to_quaternion(yaw)
 
 
 def test_pose_array_to_points():
@@ -105,3 +131,76 @@ def test_waypoints_pose_array():
     msg = round_trip(msg, 'geometry_msgs/msg/PoseArray')
     got = [(p.position.x, p.position.y, quaternion_to_yaw(p.orientation)) for p in msg.poses]
     assert got == [pytest.approx((1.0, 2.0, 0.5)), pytest.approx((3.0, 4.0, -1.0))]
+
+
+def test_waypoints_need_one_heading_per_point():
+    """Points and headings of different lengths raise instead of being cut."""
+    with pytest.raises(ValueError, match='one heading per point'):
+        waypoints_to_pose_array(np.zeros((3, 2)), [0.0, 1.0], header('map'), TYPES)
+
+
+def marker_check(array, points, headings, poses, frame_id, size):
+    """Check a tour's MarkerArray: DELETEALL, targets, order, heading arrows, the path."""
+    markers = array.markers
+    assert markers[0].action == 3  # DELETEALL (visualization_msgs/Marker)
+    by_ns = {}
+    for marker in markers[1:]:
+        assert marker.header.frame_id == frame_id and marker.action == 0
+        q = marker.pose.orientation
+        assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, rel_tol=1e-12)
+        by_ns.setdefault(marker.ns, []).append(marker)
+    assert sorted(by_ns) == ['headings', 'order', 'path', 'targets']
+    (targets,) = by_ns['targets']
+    assert [(p.x, p.y) for p in targets.points] == [tuple(p) for p in points]
+    assert [m.text for m in by_ns['order']] == [str(k) for k in range(len(points))]
+    assert len({m.id for m in by_ns['order']}) == len(points)
+    for arrow, (x, y), yaw in zip(by_ns['headings'], points, headings):
+        assert (arrow.pose.position.x, arrow.pose.position.y) == (x, y)
+        assert math.isclose(math.cos(quaternion_to_yaw(arrow.pose.orientation) - yaw), 1.0)
+        assert arrow.scale.x == pytest.approx(size)
+    (line,) = by_ns['path']
+    assert [(p.x, p.y) for p in line.points] == [(x, y) for x, y, _ in poses]
+
+
+def tour_fixture():
+    targets = np.array([[0.0, 0.0], [3.0, 1.5], [-2.0, 4.0], [1.0, -3.0]])
+    solution = solve_dtp(targets, [0, 2, 1, 3], turning_radius=2.0, k_max=64)
+    poses = tour_poses(targets, solution.sequence, solution.headings, 2.0, step=0.5)
+    return targets[solution.sequence], solution.headings, poses
+
+
+def test_tour_markers_survive_serialization():
+    """The markers serialize with the Jazzy definitions and show the tour."""
+    points, headings, poses = tour_fixture()
+    array = tour_markers(points, headings, poses, header('odom'), MARKER_TYPES, size=2.0)
+    array = round_trip(array, 'visualization_msgs/msg/MarkerArray')
+    marker_check(array, points, headings, poses, 'odom', 2.0)
+    with pytest.raises(ValueError, match='size'):
+        tour_markers(points, headings, poses, header('odom'), MARKER_TYPES, size=0.0)
+
+
+def test_rclpy_generated_classes_build_and_read_the_same_messages():
+    """Path, waypoints and markers built from rclpy's classes, read back by the adapters."""
+    import_rclpy()
+    from geometry_msgs.msg import PolygonStamped, Point32, Pose, PoseArray
+    from std_msgs.msg import Header
+
+    points, headings, poses = tour_fixture()
+    stamp_header = Header(frame_id='map')
+    types = rclpy_message_types()
+    path = poses_to_path(poses, stamp_header, types)
+    assert len(path.poses) == len(poses) and path.header.frame_id == 'map'
+    for stamped, (x, y, yaw) in zip(path.poses, poses):
+        assert (stamped.pose.position.x, stamped.pose.position.y) == (x, y)
+        assert math.isclose(math.cos(quaternion_to_yaw(stamped.pose.orientation) - yaw), 1.0)
+    waypoints = waypoints_to_pose_array(points, headings, stamp_header, types)
+    read, frame = pose_array_to_points(waypoints)
+    np.testing.assert_array_equal(read, points)
+    assert frame == 'map'
+    marker_check(tour_markers(points, headings, poses, stamp_header, rclpy_marker_types(),
+                              size=2.0), points, headings, poses, 'map', 2.0)
+    msg = PoseArray(header=Header(frame_id='odom'), poses=[Pose() for _ in range(3)])
+    assert pose_array_to_points(msg)[0].shape == (3, 2)
+    polygon = PolygonStamped(header=Header(frame_id='odom'))
+    polygon.polygon.points = [Point32(x=1.5, y=-2.0, z=0.0)]
+    np.testing.assert_array_equal(polygon_to_points(polygon)[0], [[1.5, -2.0]])

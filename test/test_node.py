@@ -13,131 +13,381 @@
 # limitations under the License.
 
 
-"""The rclpy node, in-process with a private Context; skipped where ROS is not sourced."""
+"""
+The node under the real rclpy (Fast DDS), on a private Context and domain.
+
+A probe node publishes target sets, calls ``~/cancel`` and reads every output and the
+node's own log records on ``/rosout``, as a robot stack and ``ros2 topic echo`` would.
+"""
 
 import math
+import os
+from pathlib import Path as FilePath
+import signal
+import subprocess
+import sys
+import threading
 import time
 
+import numpy as np
 import pytest
+from support import child_processes, import_rclpy, private_domain_id
 
-rclpy = pytest.importorskip('rclpy')
+rclpy = import_rclpy()
 
 from geometry_msgs.msg import Point32, PolygonStamped, Pose, PoseArray  # noqa: E402, I100
+from msg_adapters import quaternion_to_yaw  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
+from rcl_interfaces.msg import Log  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
+                       ReliabilityPolicy)
 from std_msgs.msg import Float64  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
+from wism_planner.dubins import dubins_length  # noqa: E402
+from wism_planner.instances import random_instance  # noqa: E402
 from wism_planner.node import LATCHED, WismPlannerNode  # noqa: E402
 
 TARGETS = [(0.0, 0.0), (3.0, 1.5), (-2.0, 4.0), (1.0, -3.0), (4.0, 4.0), (-3.0, -1.0)]
+# /rosout keeps the last records for late joiners (Jazzy's rosout profile).
+ROSOUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CONFIG = FilePath(__file__).resolve().parent.parent / 'config' / 'wism_planner.yaml'
+
+
+class Probe:
+    """A client node: publishes targets, records every output with its arrival time."""
+
+    def __init__(self, context, planner=None):
+        self.node = rclpy.create_node('wism_planner_probe', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        for node in (planner, self.node):
+            if node is not None:
+                self.executor.add_node(node)
+        self.inbox = self.subscribe()
+        self.logs = []
+        self.node.create_subscription(Log, '/rosout', self._on_log, ROSOUT)
+        self.targets = self.node.create_publisher(PoseArray, 'targets', 10)
+        self.polygons = self.node.create_publisher(PolygonStamped, 'targets_polygon', 10)
+        self.cancel_client = self.node.create_client(Trigger, '/wism_planner/cancel')
+
+    def subscribe(self) -> dict:
+        """Subscribe to every output; returns the inbox of (arrival time, message) lists."""
+        inbox = {name: [] for name in ('path', 'waypoints', 'markers', 'best_cost',
+                                       'best_estimate')}
+
+        def keep(name):
+            return lambda msg: inbox[name].append((time.monotonic(), msg))
+
+        self.node.create_subscription(Path, 'path', keep('path'), LATCHED)
+        self.node.create_subscription(PoseArray, 'waypoints', keep('waypoints'), LATCHED)
+        self.node.create_subscription(MarkerArray, 'markers', keep('markers'), LATCHED)
+        self.node.create_subscription(Float64, 'best_cost', keep('best_cost'), 10)
+        self.node.create_subscription(Float64, 'best_estimate', keep('best_estimate'), 10)
+        return inbox
+
+    def _on_log(self, msg):
+        if msg.name == 'wism_planner':
+            self.logs.append(msg)
+
+    def spin_until(self, predicate, timeout) -> bool:
+        deadline = time.monotonic() + timeout
+        while not predicate() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+
+    def spin_for(self, seconds):
+        self.spin_until(lambda: False, seconds)
+
+    def messages(self, level, text='') -> list:
+        """Return the planner's log lines at ``level`` (rcl_interfaces/msg/Log) with text."""
+        return [m.msg for m in self.logs if m.level == level and text in m.msg]
+
+    def wait_ready(self, timeout=180.0):
+        # A cold numba cache compiles the kernels first (tens of seconds).
+        assert self.spin_until(lambda: self.messages(Log.INFO, 'ready'), timeout)
+
+    def publish(self, points, frame_id='map', polygon=False) -> float:
+        """Publish a target set once the planner listens; returns the publication time."""
+        publisher = self.polygons if polygon else self.targets
+        assert self.spin_until(lambda: publisher.get_subscription_count() > 0, 20.0)
+        if polygon:
+            msg = PolygonStamped()
+            msg.header.frame_id = frame_id
+            msg.polygon.points = [Point32(x=float(x), y=float(y), z=0.0) for x, y in points]
+        else:
+            msg = PoseArray()
+            msg.header.frame_id = frame_id
+            for x, y in points:
+                pose = Pose()
+                pose.position.x, pose.position.y = float(x), float(y)
+                msg.poses.append(pose)
+        publisher.publish(msg)
+        return time.monotonic()
+
+    def next_path(self, count, timeout=60.0):
+        """Wait for the ``count``-th path and its waypoints; return (time, path, waypoints)."""
+        inbox = self.inbox
+        assert self.spin_until(lambda: len(inbox['path']) >= count and
+                               len(inbox['waypoints']) >= count and
+                               len(inbox['markers']) >= count, timeout)
+        t_path, path = inbox['path'][count - 1]
+        return t_path, path, inbox['waypoints'][count - 1][1]
+
+    def cancel(self):
+        assert self.cancel_client.wait_for_service(timeout_sec=10.0)
+        future = self.cancel_client.call_async(Trigger.Request())
+        assert self.spin_until(future.done, 10.0)
+        return future.result()
+
+    def destroy(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
 
 
 @pytest.fixture
 def ros():
-    """Yield (node, client, executor, inbox) on a private Context; tear all down after."""
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    # An integer for a double parameter, as `time_limit: 1` in a YAML file would be.
-    node = WismPlannerNode(context=context,
-                           parameter_overrides=[Parameter('time_limit', value=1),
-                                                Parameter('seed', value=3)])
-    client = rclpy.create_node('wism_planner_test_client', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(client)
-    inbox = {'path': [], 'waypoints': [], 'best_cost': []}
-    client.create_subscription(Path, 'path', inbox['path'].append, LATCHED)
-    client.create_subscription(PoseArray, 'waypoints', inbox['waypoints'].append, LATCHED)
-    client.create_subscription(Float64, 'best_cost', inbox['best_cost'].append, 10)
-    yield node, client, executor, inbox
-    node.shutdown()
-    executor.shutdown()
-    node.destroy_node()
-    client.destroy_node()
-    rclpy.shutdown(context=context)
+    """Return make(**parameters) -> (planner, probe) on a fresh private Context."""
+    made = []
+
+    def make(**parameters):
+        context = rclpy.context.Context()
+        rclpy.init(context=context, domain_id=private_domain_id())
+        planner = WismPlannerNode(context=context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in parameters.items()])
+        probe = Probe(context, planner)
+        made.append((context, planner, probe))
+        return planner, probe
+
+    yield make
+    for context, planner, probe in made:
+        planner.shutdown()
+        probe.destroy()
+        planner.destroy_node()
+        rclpy.shutdown(context=context)
 
 
-def spin_until(executor, predicate, timeout):
-    deadline = time.monotonic() + timeout
-    while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    return predicate()
+def pose_xy_yaw(pose):
+    return pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation)
 
 
-def pose_array(points, frame_id='map'):
-    msg = PoseArray()
-    msg.header.frame_id = frame_id
-    for x, y in points:
-        pose = Pose()
-        pose.position.x, pose.position.y = x, y
-        msg.poses.append(pose)
-    return msg
+def closed_dubins_length(waypoints, turning_radius):
+    """Return the closed tour's length through the waypoints' poses (checked on OMPL)."""
+    poses = [pose_xy_yaw(p) for p in waypoints.poses]
+    return sum(dubins_length(a, b, turning_radius) for a, b in zip(poses, poses[1:] + poses[:1]))
 
 
-def publish_when_matched(executor, publisher, msg):
-    assert spin_until(executor, lambda: publisher.get_subscription_count() > 0, 10.0)
-    publisher.publish(msg)
+def assert_path_through(path, waypoints, targets, frame_id):
+    """Check the path: closed, in the frame, through every target, unit quaternions."""
+    assert path.header.frame_id == frame_id == waypoints.header.frame_id
+    assert all(p.header == path.header for p in path.poses)
+    xy = np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
+    for x, y in targets:
+        assert np.min(np.hypot(xy[:, 0] - x, xy[:, 1] - y)) < 1e-9
+    np.testing.assert_allclose(xy[0], xy[-1], atol=1e-9)
+    for p in list(path.poses) + [None]:
+        q = p.pose.orientation if p is not None else waypoints.poses[0].orientation
+        assert q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w == pytest.approx(1.0)
+        assert q.w >= 0.0
+    visited = sorted((p.position.x, p.position.y) for p in waypoints.poses)
+    assert visited == sorted(map(tuple, np.asarray(targets, dtype=float).tolist()))
 
 
 def test_integer_override_becomes_a_double(ros):
     """`time_limit: 1` is accepted at start-up and stored as 1.0."""
-    node, _, _, _ = ros
-    value = node.get_parameter('time_limit')
+    planner, _ = ros(time_limit=1, seed=3)
+    value = planner.get_parameter('time_limit')
     assert value.type_ == Parameter.Type.DOUBLE and value.value == 1.0
 
 
-def test_targets_give_a_latched_path_waypoints_and_costs(ros):
-    """A PoseArray yields a Path through every target, waypoints and a final cost."""
-    node, client, executor, inbox = ros
-    publisher = client.create_publisher(PoseArray, 'targets', 10)
-    publish_when_matched(executor, publisher, pose_array(TARGETS, 'odom'))
-    # The first plan waits for the kernels: a cold numba compile can take a minute.
-    assert spin_until(executor, lambda: inbox['path'] and inbox['waypoints'], 180.0)
-    path = inbox['path'][-1]
-    assert path.header.frame_id == 'odom'
-    assert all(p.header == path.header for p in path.poses)
-    first, last = path.poses[0].pose.position, path.poses[-1].pose.position
-    assert (first.x, first.y) == pytest.approx(TARGETS[0]) and \
-        (last.x, last.y) == pytest.approx(TARGETS[0])
-    for x, y in TARGETS:
-        assert min(math.hypot(p.pose.position.x - x, p.pose.position.y - y)
-                   for p in path.poses) < 1e-6
-    for p in path.poses:
-        q = p.pose.orientation
-        assert q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w == pytest.approx(1.0)
-    assert len(inbox['waypoints'][-1].poses) == len(TARGETS)
-    length = sum(math.hypot(b.pose.position.x - a.pose.position.x,
-                            b.pose.position.y - a.pose.position.y)
-                 for a, b in zip(path.poses, path.poses[1:]))
-    # Estimates stream first; the last cost is the published tour's true length.
-    assert spin_until(executor, lambda: inbox['best_cost'] and
-                      abs(inbox['best_cost'][-1].data - length) < 0.02 * length, 5.0)
+def test_a_target_set_gives_latched_outputs_through_every_target(ros):
+    """Path, waypoints and markers through every target; best_cost falls to their length."""
+    planner, probe = ros(time_limit=1, seed=3)
+    probe.wait_ready()
+    t_published = probe.publish(TARGETS, 'odom')
+    t_path, path, waypoints = probe.next_path(1)
+    # The budget is the whole time from receipt to publication (warm kernels).
+    assert t_path - t_published <= 1.0 + 0.3
+    assert_path_through(path, waypoints, TARGETS, 'odom')
+    length = closed_dubins_length(waypoints, 1.0)
+    polyline = sum(math.hypot(b.pose.position.x - a.pose.position.x,
+                              b.pose.position.y - a.pose.position.y)
+                   for a, b in zip(path.poses, path.poses[1:]))
+    assert length - 0.01 * length <= polyline <= length + 1e-9
+    # best_cost is the true length of the best tour so far: it never rises and ends at
+    # the published tour's.
+    assert probe.spin_until(lambda: probe.inbox['best_cost'] and math.isclose(
+        probe.inbox['best_cost'][-1][1].data, length, rel_tol=1e-9), 5.0)
+    costs = [msg.data for _, msg in probe.inbox['best_cost']]
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+    # Markers: a DELETEALL, the targets, their order as text, a heading arrow each, the path.
+    markers = probe.inbox['markers'][0][1].markers
+    assert markers[0].action == Marker.DELETEALL
+    by_ns = {}
+    for marker in markers[1:]:
+        assert marker.header.frame_id == 'odom' and marker.action == Marker.ADD
+        by_ns.setdefault(marker.ns, []).append(marker)
+    (spheres,) = by_ns['targets']
+    assert sorted((p.x, p.y) for p in spheres.points) == sorted(TARGETS)
+    order = sorted(by_ns['order'], key=lambda m: int(m.text))
+    assert [m.text for m in order] == [str(k) for k in range(len(TARGETS))]
+    for text, arrow, pose in zip(order, by_ns['headings'], waypoints.poses):
+        assert (text.pose.position.x, text.pose.position.y) == (pose.position.x,
+                                                                pose.position.y)
+        assert pose_xy_yaw(arrow.pose) == pytest.approx(pose_xy_yaw(pose))
+    (line,) = by_ns['path']
+    assert len(line.points) == len(path.poses)
+    # A late subscriber gets the latched tour.
+    late = probe.subscribe()
+    assert probe.spin_until(lambda: all(late[name] for name in ('path', 'waypoints',
+                                                                'markers')), 10.0)
+    assert late['path'][0][1] == path and late['waypoints'][0][1] == waypoints
 
 
-def test_polygon_input_parameter_change_preemption_and_cancel(ros):
-    """Polygons plan too; parameters change mid-run; a new set preempts; cancel answers."""
-    node, client, executor, inbox = ros
-    assert node.set_parameters([Parameter('time_limit', value=20)])[0].successful
-    rejected = node.set_parameters([Parameter('elite_size', value=500)])[0]
-    assert not rejected.successful and 'elite_size' in rejected.reason
-    assert not node.set_parameters([Parameter('model_path', value='x.npz')])[0].successful
-    polygons = client.create_publisher(PolygonStamped, 'targets_polygon', 10)
-    msg = PolygonStamped()
-    msg.header.frame_id = 'map'
-    msg.polygon.points = [Point32(x=float(x + 7 * k), y=float(y), z=0.0)
-                          for k in range(8) for x, y in TARGETS]
-    publish_when_matched(executor, polygons, msg)
-    cancel = client.create_client(Trigger, '/wism_planner/cancel')
-    assert cancel.wait_for_service(timeout_sec=10.0)
-    assert spin_until(executor, lambda: inbox['best_cost'], 180.0)
-    future = cancel.call_async(Trigger.Request())
-    assert spin_until(executor, future.done, 5.0)
-    assert future.result().success
-    assert not spin_until(executor, lambda: inbox['path'], 1.0)
-    assert node.set_parameters([Parameter('time_limit', value=0.5)])[0].successful
-    targets = client.create_publisher(PoseArray, 'targets', 10)
-    publish_when_matched(executor, targets, pose_array(TARGETS))
-    assert spin_until(executor, lambda: inbox['path'], 30.0)
-    assert len(inbox['path']) == 1
+def test_bad_input_is_logged_and_the_node_keeps_planning(ros):
+    """Empty, NaN, duplicated, tight, huge: ERROR or WARN on /rosout, then the next set."""
+    planner, probe = ros(time_limit=0.5, seed=1)
+    probe.wait_ready()
+    probe.publish([])
+    assert probe.spin_until(lambda: probe.messages(Log.ERROR, 'empty'), 10.0)
+    nan_set = [(0.0, 0.0), (1.0, 2.0), (math.nan, 1.0), (3.0, 3.0)]
+    probe.publish(nan_set)
+    assert probe.spin_until(lambda: probe.messages(Log.ERROR, 'point 2'), 10.0)
+    # Duplicates: merged with a warning, both visited.
+    duplicated = TARGETS + [TARGETS[2]]
+    probe.publish(duplicated)
+    _, path, waypoints = probe.next_path(1)
+    assert probe.messages(Log.WARN, 'duplicates target 2')
+    assert len(waypoints.poses) == len(duplicated)
+    assert_path_through(path, waypoints, duplicated, 'map')
+    # Too many targets for the budget: a warning and still a tour, within the budget.
+    crowd = random_instance(400, 1.0, seed=2)
+    t_published = probe.publish(crowd)
+    t_path, path, waypoints = probe.next_path(2)
+    assert probe.messages(Log.WARN, 'tight budget')
+    assert_path_through(path, waypoints, crowd, 'map')
+    assert t_path - t_published < 0.5 + 5.0
+    # Targets a million metres apart: the path is capped at max_path_poses, with a warning.
+    far = random_instance(30, 1.0, seed=3) * 2e5
+    probe.publish(far)
+    _, path, waypoints = probe.next_path(3)
+    assert probe.messages(Log.WARN, 'max_path_poses')
+    assert len(path.poses) <= planner.get_parameter('max_path_poses').value
+    assert_path_through(path, waypoints, far, 'map')
+    # And the node goes on: a plain set is planned.
+    probe.publish(TARGETS)
+    _, path, waypoints = probe.next_path(4)
+    assert_path_through(path, waypoints, TARGETS, 'map')
+    assert not probe.messages(Log.FATAL)
+
+
+def test_a_new_set_preempts_and_a_parameter_change_applies_to_the_next_run(ros):
+    """Mid-run: time_limit changes the next run only; a new set cuts the running one."""
+    planner, probe = ros(time_limit=20.0, seed=1)
+    probe.wait_ready()
+    probe.publish(random_instance(100, 1.0, seed=4))
+    assert probe.spin_until(lambda: probe.inbox['best_cost'], 10.0)
+    assert planner.set_parameters([Parameter('time_limit', value=0.5)])[0].successful
+    assert planner.get_parameter('time_limit').value == 0.5
+    # The running plan keeps its own 20 s budget.
+    probe.spin_for(1.0)
+    assert not probe.inbox['path']
+    t_published = probe.publish(TARGETS)
+    t_path, path, waypoints = probe.next_path(1)
+    assert t_path - t_published < 0.5 + 1.0
+    assert_path_through(path, waypoints, TARGETS, 'map')
+    assert probe.messages(Log.INFO, 'cancelled')
+    assert probe.messages(Log.INFO, f'planning {len(TARGETS)} targets')[0].count(
+        'time_limit 0.5 s') == 1
+    # The preempted set never comes.
+    probe.spin_for(1.0)
+    assert len(probe.inbox['path']) == 1
+
+
+def test_cancel_mid_run_publishes_nothing(ros):
+    """~/cancel stops a running plan: success, no path; a second cancel has nothing."""
+    planner, probe = ros(time_limit=20.0)
+    probe.wait_ready()
+    probe.publish(random_instance(100, 1.0, seed=6))
+    assert probe.spin_until(lambda: probe.inbox['best_cost'], 10.0)
+    t0 = time.monotonic()
+    result = probe.cancel()
+    assert result.success
+    assert probe.spin_until(lambda: probe.messages(Log.INFO, 'cancelled'), 5.0)
+    assert time.monotonic() - t0 < 1.0
+    probe.spin_for(1.5)
+    assert not probe.inbox['path'] and not probe.inbox['waypoints']
+    result = probe.cancel()
+    assert not result.success and result.message == 'nothing to cancel'
+
+
+def test_the_frame_comes_from_the_input_or_the_parameter(ros):
+    """A polygon without a frame is planned in the frame_id parameter's frame."""
+    planner, probe = ros(time_limit=0.3)
+    assert planner.set_parameters([Parameter('frame_id', value='world')])[0].successful
+    probe.wait_ready()
+    probe.publish(TARGETS, frame_id='', polygon=True)
+    _, path, waypoints = probe.next_path(1)
+    assert_path_through(path, waypoints, TARGETS, 'world')
+    probe.publish(TARGETS, frame_id='odom', polygon=True)
+    _, path, waypoints = probe.next_path(2)
+    assert_path_through(path, waypoints, TARGETS, 'odom')
+
+
+def test_shutdown_mid_run_ends_the_worker_and_every_child(ros):
+    """shutdown() during a large plan returns promptly; no thread or LKH child is left."""
+    planner, probe = ros(time_limit=30.0)
+    probe.wait_ready()
+    probe.publish(random_instance(2000, 1.0, seed=7))
+    # LKH improves the incumbent in a child process beside the EA.
+    assert probe.spin_until(lambda: child_processes(), 20.0)
+    t0 = time.monotonic()
+    planner.shutdown()
+    assert time.monotonic() - t0 < 2.0
+    assert not any(t.name == 'wism_planner' for t in threading.enumerate())
+    deadline = time.monotonic() + 2.0
+    while child_processes() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert child_processes() == []
+    assert not probe.inbox['path']
+
+
+def test_a_cold_start_answers_within_the_budget_once_ready(tmp_path):
+    """
+    The node as `ros2 run` starts it, with the parameter file and an empty numba cache.
+
+    Once it logs "ready", the first path comes within time_limit + 0.3 s of the
+    publication (every kernel on the way was compiled in the warm-up); SIGINT ends it
+    cleanly.
+    """
+    domain = private_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), NUMBA_CACHE_DIR=str(tmp_path))
+    node = subprocess.Popen(
+        [sys.executable, '-m', 'wism_planner.node', '--ros-args', '--params-file',
+         str(CONFIG), '-p', 'time_limit:=1.0', '-p', 'seed:=2'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    probe = Probe(context)
+    try:
+        probe.wait_ready(240.0)
+        targets = random_instance(25, 1.0, seed=8)
+        t_published = probe.publish(targets)
+        t_path, path, waypoints = probe.next_path(1, timeout=30.0)
+        assert t_path - t_published <= 1.0 + 0.3
+        assert_path_through(path, waypoints, targets, 'map')
+    finally:
+        probe.destroy()
+        rclpy.shutdown(context=context)
+        node.send_signal(signal.SIGINT)
+        try:
+            output, _ = node.communicate(timeout=20.0)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            output, _ = node.communicate()
+    assert node.returncode == 0, output
+    assert 'Traceback' not in output

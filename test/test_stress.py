@@ -1,0 +1,165 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Every method outside the paper's box: degenerate geometry, tiny budgets, large n, cancel.
+
+The promises checked: the run ends near ``time_limit`` (timing margins here only
+guard against hangs; ``benchmarks/stress.py`` measures the figures), the tour is a
+permutation whose reported cost is its length by the scalar Dubins formulas (checked
+against OMPL in test_dubins), it is never longer than the first incumbent reported,
+cancellation ends every phase promptly, and no child process outlives a call.
+"""
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from support import child_processes
+
+from wism_planner.dubins import dubins_length
+from wism_planner.instances import (clustered_instance, collinear_instance, random_instance,
+                                    survey_instance)
+from wism_planner.solver import METHOD_PHASES, METHODS, plan_tour, warm_up
+
+CASES = {
+    'clusters at 0.01 rho': lambda: clustered_instance(6, 5, spacing=0.01, seed=1),
+    'collinear at 0.01 rho': lambda: collinear_instance(7, spacing=0.01),
+    'survey rows': lambda: survey_instance(6, 5),
+    'very sparse': lambda: random_instance(30, 0.01, seed=2),
+    'very dense': lambda: random_instance(60, 100.0, seed=3),
+    'one point': lambda: np.zeros((1, 2)),
+    'two points': lambda: np.array([[0.0, 0.0], [0.005, 0.0]]),
+}
+# Methods that report progress (the incumbent's true length); 'aa' and 'sa' are
+# reference algorithms reported as they are.
+ANYTIME = [m for m in METHODS if m not in ('aa', 'sa')]
+
+
+@pytest.fixture(scope='module', autouse=True)
+def kernels():
+    for method in METHODS:
+        warm_up(method)
+
+
+def closed_length(points, tour, radius):
+    pts = np.asarray(points)[tour.sequence]
+    n = len(pts)
+    return sum(dubins_length((*pts[i], tour.headings[i]),
+                             (*pts[(i + 1) % n], tour.headings[(i + 1) % n]), radius)
+               for i in range(n))
+
+
+def check_tour(points, tour, radius=1.0):
+    assert sorted(tour.sequence) == list(range(len(points))) and tour.sequence[0] == 0
+    assert np.all(np.isfinite(tour.headings))
+    assert tour.cost == pytest.approx(closed_length(points, tour, radius), rel=1e-9, abs=1e-12)
+    if not math.isnan(tour.lower_bound):
+        assert tour.lower_bound <= tour.cost * (1 + 1e-9) + 1e-12
+
+
+def plan(points, method, time_limit, **kwargs):
+    events = []
+    t0 = time.perf_counter()
+    tour = plan_tour(points, time_limit=time_limit, method=method, seed=0,
+                     on_progress=events.append, **kwargs)
+    return tour, time.perf_counter() - t0, events
+
+
+@pytest.mark.parametrize('case', CASES)
+@pytest.mark.parametrize('method', METHODS)
+def test_degenerate_sets_give_valid_tours_within_the_budget(case, method):
+    """Valid tour, budget held (hang guard), never longer than the first incumbent."""
+    points = CASES[case]()
+    tour, elapsed, events = plan(points, method, 0.2)
+    check_tour(points, tour)
+    assert elapsed < 0.2 + 1.0
+    assert child_processes() == []
+    if method in ANYTIME and events:
+        first = next(e.best_cost for e in events if math.isfinite(e.best_cost))
+        assert tour.cost <= first * (1 + 1e-12)
+
+
+@pytest.mark.parametrize('method', METHODS)
+@pytest.mark.parametrize('n, time_limit', [(1000, 0.05), (2000, 0.3)])
+def test_large_sets_in_small_budgets(method, n, time_limit):
+    """Thousands of targets in 50-300 ms: a valid tour, cut phases named in warnings."""
+    points = random_instance(n, 1.0, seed=n)
+    tour, elapsed, _ = plan(points, method, time_limit)
+    assert sorted(tour.sequence) == list(range(n))
+    assert elapsed < time_limit + 1.0
+    assert child_processes() == []
+    if tour.stop_reason == 'time_limit':
+        assert tour.warnings or method in ('wism-ea', 'wiris-ea', 'iris-ea', 'awism-ea')
+
+
+def test_the_default_at_5000_targets_holds_a_short_budget():
+    """Five thousand targets in 0.5 s: our own Euclidean tour, never a random one."""
+    points = random_instance(5000, 1.0, seed=4)
+    tour, elapsed, events = plan(points, 'awism-ea', 0.5)
+    assert elapsed < 0.5 + 1.0
+    assert sorted(tour.sequence) == list(range(5000))
+    # A random order's polygon alone (no turning) is ~ 0.52 side per leg: 26 times
+    # the optimal Euclidean tour's ~ 0.7124 sqrt(n * area) (Beardwood-Halton-Hammersley).
+    order = np.random.default_rng(0).permutation(5000)
+    random_polygon = np.sum(np.hypot(*(points[order] - points[np.roll(order, 1)]).T))
+    assert tour.cost < 0.25 * random_polygon
+    assert events[0].phase == 'construct'
+    assert tour.cost <= min(e.best_cost for e in events)
+
+
+CANCEL_CASES = [(method, phase) for method in METHODS
+                for phase in METHOD_PHASES[method] or ('after 0.05 s', 'after 0.3 s')]
+
+
+@pytest.mark.parametrize('method, phase', CANCEL_CASES)
+def test_cancel_in_every_phase_ends_promptly(method, phase):
+    """should_stop set when the run enters a phase: it returns quickly with a valid tour."""
+    points = random_instance(300, 1.0, seed=5)
+    stop = threading.Event()
+    stopped_at = []
+
+    def cancel():
+        if not stop.is_set():
+            stopped_at.append(time.perf_counter())
+            stop.set()
+
+    def on_progress(event):
+        if event.phase == phase:
+            cancel()
+
+    timer = None
+    if method in ('aa', 'sa'):
+        timer = threading.Timer(float(phase.split()[1]), cancel)
+        timer.start()
+    # The EA's generation cap lets the run reach the final IRIS within seconds (exact
+    # fitness with a small population).
+    options = {}
+    if method in ('wiris-ea', 'iris-ea'):
+        options = {'max_generations': 2, 'population_size': 6, 'elite_size': 2}
+    elif 'search' in METHOD_PHASES[method]:
+        options = {'max_generations': 20}
+    tour = plan_tour(points, time_limit=20.0, method=method, seed=0,
+                     on_progress=on_progress, should_stop=stop.is_set, **options)
+    returned = time.perf_counter()
+    if timer is not None:
+        timer.cancel()
+    assert stopped_at, f'{method} never reached {phase}'
+    assert sorted(tour.sequence) == list(range(300))
+    assert child_processes() == []
+    assert returned - stopped_at[0] < 0.1 + 0.5
+    assert tour.stop_reason == 'cancelled'
