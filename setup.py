@@ -4,6 +4,12 @@ from setuptools import find_packages, setup
 
 package_name = 'wism_planner'
 
+# The node without a ROS install: Jazzy's rclpy (with Fast DDS, Jazzy's default
+# middleware) and its messages, wheels for Linux CPython 3.11 and 3.12 on PyPI.  A ROS
+# install (colcon) takes them from the distribution instead (package.xml).
+_WHEELS = "; platform_system == 'Linux' and python_version >= '3.11' and python_version < '3.13'"
+ROS = ['ros-jazzy-rclpy[fastrtps]~=7.1' + _WHEELS, 'ros-jazzy-common-interfaces~=5.3' + _WHEELS]
+
 setup(
     name=package_name,
     version='0.1.0',
@@ -21,9 +27,11 @@ setup(
         ('share/' + package_name + '/launch', glob('launch/*')),
         ('share/' + package_name + '/config', glob('config/*')),
     ],
-    install_requires=['setuptools', 'numpy>=1.23', 'numba>=0.57', 'elkai>=2.0', 'matplotlib>=3.5'],
+    install_requires=['setuptools', 'numpy>=1.23', 'numba>=0.57', 'elkai>=2.0,<3',
+                      'matplotlib>=3.5'],
     extras_require={
-        'test': [
+        'ros': ROS,
+        'test': ROS + [
             'pytest>=7', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6', 'rosbags>=0.10.8', 'pyyaml',
             # The linters `colcon test` runs, with the flake8 plugins ament's configuration uses.
             'ament-lint-flake8', 'ament-lint-pep257', 'flake8-quotes', 'flake8-import-order',
