@@ -28,7 +28,7 @@ Methods (``method=``):
   initial population;
 - ``'wiris-ea'`` / ``'iris-ea'``: the EA with open-IRIS window costs (k_max 16,
   cached) or closed IRIS per sequence (k_max 16) as fitness;
-- ``'baseline'``: the Euclidean TSP sequence with IRIS headings (defines C_r);
+- ``'baseline'``: the Euclidean TSP sequence (LKH's) with IRIS headings (defines C_r);
 - ``'aa'``: the Alternating Algorithm on the Euclidean TSP sequence;
 - ``'sa'``: the sampling-based GTSP transformation with ``samples`` headings each.
 
@@ -109,8 +109,8 @@ _CONSTRUCT_QUICK_SHARE = 0.5
 _QUICK_SECONDS_PER_TARGET = 2e-4
 # During the EA, the true length of its best sequence is measured at most this often
 # (s), and with at most this share of the search's time.
-_TRUE_LENGTH_PERIOD = 0.25
-_TRUE_LENGTH_SHARE = 0.1
+_TRUE_LENGTH_PERIOD = 0.5
+_TRUE_LENGTH_SHARE = 0.03
 # Methods that wait for LKH, and the share of the time before the final reserve that
 # LKH may take; awism-ea runs it beside the EA for the whole search instead.
 _LKH_WAIT_SHARE = {'baseline': 1.0, 'aa': 1.0, 'iwism-ea': 0.5, 'mwism-ea': 0.5}
@@ -368,6 +368,7 @@ class _Run:
         self.stop_reason = 'done'
         self.warnings = []
         self._lkh = None
+        self.pick = None
 
     # The incumbent and progress.
 
@@ -421,13 +422,33 @@ class _Run:
         if self.deadline.expired() or \
                 self.deadline.remaining() < _QUICK_SECONDS_PER_TARGET * self.n:
             return False
-        same = np.array_equal(sequence, self.sequence)
         solution = solve_dtp(self.points, sequence, turning_radius=self.r, k_max=_QUICK_K_MAX,
                              gap_tolerance=_QUICK_GAP,
                              time_limit=max(self.deadline.share(share).remaining(), 1e-4),
                              should_stop=self.deadline.cancelled,
-                             initial_headings=self.headings if same else None)
+                             initial_headings=self.inherited_headings(sequence))
         return self.offer(sequence, solution.headings, solution.lower_bound)
+
+    def inherited_headings(self, sequence):
+        """
+        Return the incumbent's heading at each target of ``sequence``, or None.
+
+        A new sequence mostly keeps the incumbent's neighbours (the EA's best, LKH's
+        tour), so its headings are a good start where nothing changed; travelled the
+        other way round, each heading turns by pi.
+        """
+        if self.sequence is None:
+            return None
+        if np.array_equal(sequence, self.sequence):
+            return self.headings
+        by_target = np.empty(self.n)
+        by_target[self.sequence] = self.headings
+        forward = by_target[sequence]
+        backward = np.mod(forward + math.pi, 2.0 * math.pi)
+        if tour_length(self.points, sequence, backward, self.r) < \
+                tour_length(self.points, sequence, forward, self.r):
+            return backward
+        return forward
 
     def start_lkh(self, deadline):
         try:
@@ -459,15 +480,22 @@ class _Run:
             self._lkh = None
 
     def final(self, unbounded=False):
-        """IRIS on the incumbent's sequence, from its headings, to the gap or the deadline."""
+        """
+        Run IRIS to the gap or the deadline on the search's pick, else the incumbent's.
+
+        The search's pick is the EA's best sequence: quick headings may rank it behind
+        an older one, while full IRIS headings seldom do.  It starts from the
+        incumbent's headings and replaces the incumbent only if it ends shorter.
+        """
         self.report('final')
+        sequence = self.sequence if self.pick is None else self.pick
         limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
-        solution = solve_dtp(self.points, self.sequence, turning_radius=self.r,
+        solution = solve_dtp(self.points, sequence, turning_radius=self.r,
                              k_max=self.k_max, gap_tolerance=self.final_gap,
                              time_limit=None if unbounded else max(limit, 1e-4),
                              should_stop=self.deadline.cancelled,
-                             initial_headings=self.headings)
-        self.offer(self.sequence, solution.headings, solution.lower_bound)
+                             initial_headings=self.inherited_headings(sequence))
+        self.offer(sequence, solution.headings, solution.lower_bound)
         return solution.stop_reason
 
     def solve(self, method, seed):
@@ -513,7 +541,9 @@ class _Run:
                 self.lower_bound = math.nan
             return
         if method == 'baseline':
-            self.lkh_tour(wait=True)
+            # C_r's denominator: IRIS on LKH's Euclidean tour (the incumbent, if shorter,
+            # still wins).
+            self.pick = self.lkh_tour(wait=True)
         else:
             self.evolve(method, seed, reserve)
         reason = self.final(unbounded=self.parameters.get('paper_timing', False))
@@ -619,9 +649,8 @@ class _Run:
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
         self.stop_reason = result.stop_reason
-        measured = np.array_equal(result.sequence, best['measured'])
-        if result.stop_reason != 'cancelled' and not measured:
-            self.quick_headings(result.sequence)
+        if result.stop_reason != 'cancelled':
+            self.pick = result.sequence
 
     def _fitness(self, method):
         """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
