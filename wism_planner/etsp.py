@@ -51,10 +51,14 @@ _CHILD = (
     'print(" ".join(str(v - 1) for v in _elkai.solve_problem(params, problem)))\n'
 )
 # With a deadline, LKH's own TIME_LIMIT is this share of the time left (the rest covers
-# its preprocessing and the hand-over); Euclidean sets then use Delaunay candidates
-# without the subgradient ascent, which at n = 2000 takes 6 s by itself.
+# its preprocessing and the hand-over); Euclidean sets too large for the default
+# parameters in that time use Delaunay candidates without the subgradient ascent,
+# which at n = 2000 takes 6 s by itself.
 _LKH_SEARCH_SHARE = 0.7
 _LKH_FAST_EUCLIDEAN = 'CANDIDATE_SET_TYPE = DELAUNAY\nSUBGRADIENT = NO\n'
+# LKH's default parameters (subgradient ascent) take about this many seconds per pair
+# of nodes (30 s at n = 2000); the fast ones are used when that would not fit.
+_LKH_FULL_SECONDS_PER_PAIR = 7.5e-6
 # Rows of a weight matrix written as text between deadline checks (~0.1 s at 2400
 # columns).
 _TEXT_ROWS = 100
@@ -73,7 +77,8 @@ class LkhRun:
     LKH solving a TSPLIB problem in a child process, polled by the caller.
 
     With a finite ``deadline`` LKH gets a share of it as its own TIME_LIMIT (which
-    bounds its search, not its preprocessing) and the ``fast`` parameters; the child
+    bounds its search, not its preprocessing), and the ``fast`` parameters when the
+    default ones would not fit; the child
     is killed when the deadline passes or on :meth:`close` (use it as a context
     manager), so it never outlives its caller.
     """
@@ -87,8 +92,11 @@ class LkhRun:
         self.tour = None
         params = f'RUNS = {int(runs)}\nPROBLEM_FILE = :stdin:\n'
         if math.isfinite(self.deadline.end):
-            search = max(_LKH_SEARCH_SHARE * self.deadline.remaining(), 1e-3)
-            params += f'TIME_LIMIT = {search:.3f}\n' + fast
+            remaining = self.deadline.remaining()
+            search = max(_LKH_SEARCH_SHARE * remaining, 1e-3)
+            params += f'TIME_LIMIT = {search:.3f}\n'
+            if _LKH_FULL_SECONDS_PER_PAIR * n * n > _LKH_SEARCH_SHARE * remaining:
+                params += fast
         # Input and output go through files: a pipe would block the caller until the
         # child (a fresh interpreter, tens of milliseconds to start) reads it.
         with tempfile.TemporaryFile() as source:
