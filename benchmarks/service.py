@@ -19,7 +19,10 @@ Latency of the planning service (what the ROS node wraps), without ROS.
 Measures the cold start (service start to 'ready': loading or compiling the kernels),
 then for n = 25 and 100, over ``--repeats`` different target sets: the time from
 ``submit`` to the first progress report (the first ``best_cost`` message) and to the
-result (the published path), against the ``time_limit`` budget.  Prints p50 / p95.
+result (the published path), against the ``time_limit`` budget.  Prints p50 / p95, and
+the cost stream of the first run (what ``best_cost`` / ``best_estimate`` carry).  With
+an empty numba cache (``NUMBA_CACHE_DIR=$(mktemp -d)``) the first run is the first
+after a cold start.
 
 `python benchmarks/service.py --time-limit 1.0 --repeats 20`
 """
@@ -42,13 +45,17 @@ def main():
     parser.add_argument('--repeats', type=int, default=20)
     args = parser.parse_args()
     marks = {}
+    first_run = {'events': []}
     done = threading.Event()
 
-    def on_progress(request, cost):
+    def on_progress(request, event):
         marks.setdefault('first', time.perf_counter())
+        if first_run.setdefault('request', request) is request:
+            first_run['events'].append(event)
 
-    def on_result(request, tour):
+    def on_result(request, tour, poses):
         marks['result'] = time.perf_counter()
+        first_run.setdefault('tour', tour)
         done.set()
 
     t0 = time.perf_counter()
@@ -77,6 +84,12 @@ def main():
                   f'(time_limit {args.time_limit:g} s)', flush=True)
     finally:
         service.shutdown()
+    print(f'cost stream of the first run (n = {args.n[0]}): elapsed s, phase, best_cost m, '
+          'best_estimate m')
+    for event in first_run['events']:
+        print(f'  {event.elapsed:7.3f}  {event.phase:9s}  {event.best_cost:10.3f}  '
+              f'{event.best_estimate:10.3f}')
+    print(f'  published path: {first_run["tour"].cost:.3f} m')
 
 
 if __name__ == '__main__':

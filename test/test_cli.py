@@ -28,6 +28,7 @@ from wism_planner.cli import dtp_main, plan_main
 from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance, read_targets, TargetFileError
+from wism_planner.solver import DEFAULT_METHOD
 
 
 def write(tmp_path, text, name='targets.txt'):
@@ -196,7 +197,7 @@ def test_plan_writes_json_csv_and_picture(tmp_path, capsys):
     for key in ('sequence', 'headings', 'cost', 'lower_bound', 'gap', 'estimate', 'elapsed',
                 'method', 'turning_radius', 'time_limit', 'path'):
         assert key in record
-    assert record['method'] == 'wism-ea' and record['turning_radius'] == 0.5
+    assert record['method'] == DEFAULT_METHOD and record['turning_radius'] == 0.5
     assert sorted(record['sequence']) == list(range(7)) and record['sequence'][0] == 0
     points = read_targets(targets)
     path = np.array(record['path'])

@@ -340,10 +340,10 @@ def test_the_frame_comes_from_the_input_or_the_parameter(ros):
 
 def test_shutdown_mid_run_ends_the_worker_and_every_child(ros):
     """shutdown() during a large plan returns promptly; no thread or LKH child is left."""
-    planner, probe = ros(time_limit=30.0)
+    planner, probe = ros(time_limit=30.0, method='mwism-ea')
     probe.wait_ready()
     probe.publish(random_instance(2000, 1.0, seed=7))
-    # LKH improves the incumbent in a child process beside the EA.
+    # LKH's tour, which seeds the EA, comes from a child process.
     assert probe.spin_until(lambda: child_processes(), 20.0)
     t0 = time.monotonic()
     planner.shutdown()
