@@ -253,7 +253,7 @@ def _hilbert_order(points):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _neighbour_lists(points, k):
+def neighbour_lists(points, k):
     """Return the ``k`` nearest other points of each point, nearest first (x sweep)."""
     n = points.shape[0]
     k = min(k, n - 1)
@@ -303,7 +303,7 @@ def _dist(points, a, b):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _reverse(tour, pos, i, j):
+def reverse_stretch(tour, pos, i, j):
     """Reverse the cyclic stretch of positions i..j (the shorter side; same cyclic tour)."""
     n = tour.shape[0]
     inner = (j - i) % n + 1
@@ -385,9 +385,9 @@ def _improve(points, tour, pos, neighbours, active, cursor, max_steps, scratch):
                 gain = d_ab + _dist(points, c, d) - d_ac - _dist(points, b, d)
                 if gain > eps * (1.0 + d_ab):
                     if direction == 1:
-                        _reverse(tour, pos, (i + 1) % n, j)
+                        reverse_stretch(tour, pos, (i + 1) % n, j)
                     else:
-                        _reverse(tour, pos, i, (j - 1) % n)
+                        reverse_stretch(tour, pos, i, (j - 1) % n)
                     for city in (a, b, c, d):
                         active[city] = True
                     improved = True
@@ -459,7 +459,7 @@ def euclidean_tour(points, deadline: Deadline | None = None) -> np.ndarray:
     if n > 4:
         pos = np.empty(n, dtype=np.int64)
         pos[tour] = np.arange(n)
-        neighbours = _neighbour_lists(pts, _NEIGHBOURS)
+        neighbours = neighbour_lists(pts, _NEIGHBOURS)
         active = np.ones(n, dtype=np.bool_)
         cursor = np.zeros(1, dtype=np.int64)
         scratch = np.empty(3, dtype=np.int64)

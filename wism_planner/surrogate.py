@@ -192,6 +192,13 @@ def _window_key(sequence, start, idx):
         at += 1
         if at == n:
             at = 0
+    return _canonical_key(idx, n)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _canonical_key(idx, n):
+    """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
+    m = idx.shape[0]
     # Canonical orientation: the lexicographically smaller of the window and its reverse.
     for j in range(m):
         a = idx[j]
@@ -267,6 +274,31 @@ def sequence_estimate(pts, sequence, model, cache, work):
             values[slot] = _predict_window(pts, idx, model, work)
         total += values[slot]
     return total / (idx.shape[0] - 1)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def chain_cost(pts, chain, length, n, model, cache, work):
+    """
+    Return the summed cost (unit radius) of the windows inside ``chain[:length]``.
+
+    ``chain`` lists consecutive targets of some tour over ``n`` targets (not closed):
+    the windows starting at 0 .. length - w - 1.  Local searches compare the chains
+    around a move before and after it; the arguments are as for :func:`window_cost`.
+    """
+    keys, values, stats = cache
+    idx = work[0]
+    m = idx.shape[0]
+    total = 0.0
+    for start in range(length - m + 1):
+        for j in range(m):
+            idx[j] = chain[start + j]
+        key = _canonical_key(idx, n)
+        slot, hit = _lookup(keys, values, stats, key)
+        if not hit:
+            keys[slot] = key
+            values[slot] = _predict_window(pts, idx, model, work)
+        total += values[slot]
+    return total
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')

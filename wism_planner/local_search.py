@@ -1,0 +1,178 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+2-opt on the windowed surrogate: large sets improved where the EA cannot converge.
+
+A 2-opt move reverses a stretch of the sequence.  The surrogate is symmetric under
+reversal (eq. 8 sums window costs, each the same either way round), so only the
+windows that cross the two changed adjacencies change: the move's delta is the cost
+of those windows after it minus before (:func:`~wism_planner.surrogate.chain_cost`),
+a few cached window evaluations.  Candidates pair each target with its nearest
+neighbours; don't-look bits restart only the targets around an accepted move.
+"""
+
+import numba as nb
+import numpy as np
+
+from .budget import Deadline
+from .etsp import neighbour_lists, reverse_stretch, start_at_zero
+from .surrogate import chain_cost, TourEstimator
+
+# Nearest neighbours per target tried as new successors.
+_NEIGHBOURS = 8
+# Targets examined per kernel call (a few milliseconds), between deadline checks.
+_CHUNK_STEPS = 200
+# Smallest relative gain accepted (unit-radius estimate).
+_MIN_GAIN = 1e-9
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _fill(tour, start, count, out, at):
+    """Copy ``count`` targets of the cyclic tour from position ``start`` into ``out[at:]``."""
+    n = tour.shape[0]
+    for k in range(count):
+        out[at + k] = tour[(start + k) % n]
+    return at + count
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _fill_reversed(tour, last, count, out, at):
+    """Copy ``count`` targets backwards from position ``last`` into ``out[at:]``."""
+    n = tour.shape[0]
+    for k in range(count):
+        out[at + k] = tour[(last - k) % n]
+    return at + count
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _two_opt_delta(pts, tour, i, j, w, model, cache, work, old, new):
+    """
+    Return the estimate's change (unit radius, times w) of reversing positions i+1..j.
+
+    The changed windows are those crossing (i, i+1) and (j, j+1); a short stretch
+    (or a short complement) is compared as one chain around it.
+    """
+    n = tour.shape[0]
+    length = (j - i) % n
+    if length < 2 or n - length < 2:
+        return 0.0
+    if n - length < 2 * w:
+        # Reversing the complement gives the same cyclic tour.
+        i, j = j, i
+        length = n - length
+    if length < 2 * w:
+        # One chain: w before i+1, the stretch, w after j.
+        size = length + 2 * w
+        _fill(tour, i - w + 1, size, old, 0)
+        at = _fill(tour, i - w + 1, w, new, 0)
+        at = _fill_reversed(tour, j, length, new, at)
+        _fill(tour, j + 1, w, new, at)
+        return chain_cost(pts, new, size, n, model, cache, work) - \
+            chain_cost(pts, old, size, n, model, cache, work)
+    size = 2 * w
+    delta = 0.0
+    # Around (i, i+1): ... t[i-w+1..i], then t[j], t[j-1], ...
+    _fill(tour, i - w + 1, size, old, 0)
+    at = _fill(tour, i - w + 1, w, new, 0)
+    _fill_reversed(tour, j, w, new, at)
+    delta += chain_cost(pts, new, size, n, model, cache, work) - \
+        chain_cost(pts, old, size, n, model, cache, work)
+    # Around (j, j+1): ... t[i+w], ..., t[i+1], then t[j+1..j+w].
+    _fill(tour, j - w + 1, size, old, 0)
+    at = _fill_reversed(tour, i + w, w, new, 0)
+    _fill(tour, j + 1, w, new, at)
+    delta += chain_cost(pts, new, size, n, model, cache, work) - \
+        chain_cost(pts, old, size, n, model, cache, work)
+    return delta
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _improve(pts, tour, pos, neighbours, active, cursor, max_steps, w, model, cache, work,
+             old, new):
+    """
+    Apply improving 2-opt moves from active targets; True once none is active.
+
+    For target a at position i and a neighbour c at position j, two moves make c
+    adjacent to a: reversing i+1..j (c follows a) and j..i-1 (c precedes a).
+    """
+    n = tour.shape[0]
+    steps = 0
+    idle = 0
+    while steps < max_steps:
+        if idle >= n:
+            return True
+        a = cursor[0]
+        cursor[0] = (a + 1) % n
+        if not active[a]:
+            idle += 1
+            continue
+        steps += 1
+        improved = False
+        for m in range(neighbours.shape[1]):
+            c = neighbours[a, m]
+            i = pos[a]
+            j = pos[c]
+            for side in range(2):
+                first, last = (i, j) if side == 0 else ((j - 1) % n, (i - 1) % n)
+                delta = _two_opt_delta(pts, tour, first, last, w, model, cache, work, old,
+                                       new)
+                if delta < -_MIN_GAIN:
+                    reverse_stretch(tour, pos, (first + 1) % n, last)
+                    # Every target whose windows changed may have an improving move now:
+                    # those within w positions of the two new adjacencies.
+                    for boundary in (first, last):
+                        for k in range(-w + 1, w + 1):
+                            active[tour[(boundary + k) % n]] = True
+                    improved = True
+                    break
+            if improved:
+                break
+        if improved:
+            idle = 0
+        else:
+            active[a] = False
+            idle += 1
+    return False
+
+
+def surrogate_two_opt(estimator: TourEstimator, sequence,
+                      deadline: Deadline | None = None) -> np.ndarray:
+    """
+    Return ``sequence`` improved by 2-opt on the surrogate estimate, starting at 0.
+
+    Runs until no move lowers the estimate or ``deadline`` expires (the sequence is
+    valid at every moment).  Sets of fewer than 4 w + 2 targets are returned as they
+    are (their moves overlap every window; the EA handles them).
+    """
+    tour = np.array(sequence, dtype=np.int64)
+    n = len(tour)
+    w = estimator.window_size
+    if n < 4 * w + 2:
+        return start_at_zero(tour)
+    pts, model, cache, work = estimator.kernel_arguments()
+    pos = np.empty(n, dtype=np.int64)
+    pos[tour] = np.arange(n)
+    neighbours = neighbour_lists(np.ascontiguousarray(estimator.points), _NEIGHBOURS)
+    active = np.ones(n, dtype=np.bool_)
+    cursor = np.zeros(1, dtype=np.int64)
+    old = np.empty(4 * w + 2, dtype=np.int64)
+    new = np.empty(4 * w + 2, dtype=np.int64)
+    deadline = deadline or Deadline()
+    while not deadline.expired():
+        if _improve(pts, tour, pos, neighbours, active, cursor, _CHUNK_STEPS, w, model, cache,
+                    work, old, new):
+            break
+    return start_at_zero(tour)
