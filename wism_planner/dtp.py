@@ -493,6 +493,9 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         best_cost = _tour_length(unit, best_headings, closed)
     iterations = 0
     seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
+    # The rate grows with the intervals (cache misses): the last growth is assumed again.
+    growth = _PREDICTION_SAFETY
+    upper_bounds = 0
     seconds_per_step = _LOWER_BOUND_SECONDS_PER_UNIT
     resolution = min(4, int(k_max))
     stop_reason = 'k_max'
@@ -521,14 +524,18 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         work = state.upper_bound_work()
         if best_headings is not None and (out_of_time or (
                 deadline is not None and
-                time.perf_counter() + _PREDICTION_SAFETY * seconds_per_unit * work >= deadline)):
+                time.perf_counter() + growth * seconds_per_unit * work >= deadline)):
             # A feasible tour exists: another upper bound (a dynamic program over every
             # interval and a polish, ~0.6 s at n = 5000) would overrun the budget.
             stop_reason = 'cancelled' if cancelled else 'time_limit'
             break
         started = time.perf_counter()
         cost, headings = state.upper_bound(best_headings)
-        seconds_per_unit = (time.perf_counter() - started) / work
+        measured = (time.perf_counter() - started) / work
+        if upper_bounds and seconds_per_unit > 0.0:
+            growth = max(_PREDICTION_SAFETY, measured / seconds_per_unit)
+        upper_bounds += 1
+        seconds_per_unit = measured
         if cost < best_cost:
             best_cost, best_headings = cost, headings
         gap = _gap(best_cost, lower)

@@ -51,6 +51,7 @@ from .dtp import check_points, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
+from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .windows import WindowedIris
 
@@ -105,7 +106,7 @@ _QUICK_GAP = 0.02
 _QUICK_SHARE = 0.2
 # The incumbent's own quick headings may take more: at large n one upper bound takes
 # longer than the search can use.
-_CONSTRUCT_QUICK_SHARE = 0.5
+_CONSTRUCT_QUICK_SHARE = 0.2
 _QUICK_SECONDS_PER_TARGET = 2e-4
 # During the EA, the true length of its best sequence is measured at most this often
 # (s), and with at most this share of the search's time.
@@ -114,6 +115,9 @@ _TRUE_LENGTH_SHARE = 0.03
 # Methods that wait for LKH, and the share of the time before the final reserve that
 # LKH may take; awism-ea runs it beside the EA for the whole search instead.
 _LKH_WAIT_SHARE = {'baseline': 1.0, 'aa': 1.0, 'iwism-ea': 0.5, 'mwism-ea': 0.5}
+# awism-ea's 2-opt on the surrogate may take this share of the time left (it usually
+# converges much sooner: 0.2 s at n = 2000).
+_LOCAL_SEARCH_SHARE = 0.3
 # awism-ea leaves LKH out when the search has less than this many seconds per target:
 # LKH could not finish (with Delaunay candidates it takes about 1 ms per target).
 _LKH_SECONDS_PER_TARGET = 5e-4
@@ -577,11 +581,22 @@ class _Run:
                                max_generations=max_generations,
                                max_evaluations=max_evaluations)
         evaluator = self._fitness(method)
-        if method == 'awism-ea' and self.n >= _IRIS_LARGE_N and not self.counted():
-            # At this size the EA barely moves in seconds while IRIS still shortens the
-            # incumbent by percents: the final IRIS gets the whole budget.
-            return
         ea_end = self.deadline.end if paper_timing else self.deadline.end - reserve
+        improved = lkh = None
+        if method == 'awism-ea':
+            if self._lkh is not None:
+                # A capped run: LKH's tour joins at the start, not when it arrives.
+                lkh = self.lkh_tour(wait=True)
+            # 2-opt on the surrogate from the incumbent: a local optimum in a fraction
+            # of a second where the EA from permutations would need minutes.
+            self.report('search')
+            improved = surrogate_two_opt(evaluator['surrogate'], self.sequence,
+                                         self.deadline.share(_LOCAL_SEARCH_SHARE))
+            if self.n >= _IRIS_LARGE_N and not self.counted():
+                # At this size the EA barely moves in seconds while IRIS still shortens
+                # the tour by percents: the final IRIS gets the rest of the budget.
+                self.pick = improved
+                return
         per_target = _EA_SETUP_SECONDS_PER_TARGET if method in SURROGATE_METHODS else \
             _EXACT_SETUP_SECONDS_PER_TARGET
         setup = self.n * (per_target + _EA_SETUP_SECONDS_PER_GENE * ea.population_size)
@@ -603,12 +618,10 @@ class _Run:
                 tour = self.lkh_tour(wait=True)
                 population[0] = self.sequence if tour is None else tour
             elif method == 'awism-ea':
-                population[0] = self.sequence
-                if self._lkh is not None:
-                    # A capped run: LKH's tour joins at the start, not when it arrives.
-                    tour = self.lkh_tour(wait=True)
-                    if tour is not None:
-                        population[1] = tour
+                population[0] = improved
+                population[-1] = self.sequence
+                if lkh is not None and ea.population_size > 2:
+                    population[-2] = lkh
         timed = not self.counted()
         if method == 'awism-ea' and timed and \
                 self.deadline.until(ea_end).remaining() >= _LKH_SECONDS_PER_TARGET * self.n:
@@ -689,7 +702,8 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     budget.
     """
     t0 = time.perf_counter()
-    points = np.random.default_rng(0).uniform(-3.0, 3.0, (8, 2))
+    # Enough targets for every kernel: the surrogate's 2-opt needs 4 w + 2.
+    points = np.random.default_rng(0).uniform(-3.0, 3.0, (16, 2))
     options = {'max_generations': 1} if method in EA_METHODS else {}
     if model is not None and method in SURROGATE_METHODS:
         options['model'] = model
