@@ -46,10 +46,13 @@ _POLISH_MIN_STEP = 1e-7
 # of the dynamic program): the polish costs about this many per target, and a first
 # guess of the seconds per unit (later ones use the rate measured in the run).
 _POLISH_UNITS_PER_TARGET = 1000
+# Zeroing one entry of the upper bound's weight matrices, in those units.
+_WEIGHT_UNITS = 0.05
 _UPPER_BOUND_SECONDS_PER_UNIT = 6e-8
 # Predictions from a measured rate are taken this much longer (the rate grows with the
-# number of intervals).
+# number of intervals; an upper bound's more, and it cannot be cut).
 _PREDICTION_SAFETY = 1.1
+_UPPER_BOUND_SAFETY = 1.3
 # A lower-bound iteration's work, in units of one step of its shortest walk: a DIP for
 # every dirty interval pair (worth this many steps) and the walk over all pairs, once
 # per state of its starting location; a first guess of the seconds per unit (later
@@ -419,9 +422,11 @@ class _IrisState:
                                TWO_PI / resolution, self.closed)
 
     def upper_bound_work(self):
-        """Return the next upper bound's work: candidate pairs, and the polish per target."""
+        """Return the next upper bound's work: candidate pairs, the polish, the matrices."""
         m = 2 * self.counts + 3
-        return int(np.dot(m, np.roll(m, -1))) + _POLISH_UNITS_PER_TARGET * len(m)
+        # The weight matrices are allocated for the busiest target (n m_max^2 entries).
+        allocation = _WEIGHT_UNITS * self.n_edges * (int(m.max()) + 1) ** 2
+        return int(np.dot(m, np.roll(m, -1)) + _POLISH_UNITS_PER_TARGET * len(m) + allocation)
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
@@ -494,7 +499,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     iterations = 0
     seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
     # The rate grows with the intervals (cache misses): the last growth is assumed again.
-    growth = _PREDICTION_SAFETY
+    growth = _UPPER_BOUND_SAFETY
     upper_bounds = 0
     seconds_per_step = _LOWER_BOUND_SECONDS_PER_UNIT
     resolution = min(4, int(k_max))
@@ -533,7 +538,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         cost, headings = state.upper_bound(best_headings)
         measured = (time.perf_counter() - started) / work
         if upper_bounds and seconds_per_unit > 0.0:
-            growth = max(_PREDICTION_SAFETY, measured / seconds_per_unit)
+            growth = max(_UPPER_BOUND_SAFETY, measured / seconds_per_unit)
         upper_bounds += 1
         seconds_per_unit = measured
         if cost < best_cost:

@@ -581,6 +581,9 @@ class _Run:
                                max_generations=max_generations,
                                max_evaluations=max_evaluations)
         evaluator = self._fitness(method)
+        if self.deadline.cancelled():
+            self.stop_reason = 'cancelled'
+            return
         ea_end = self.deadline.end if paper_timing else self.deadline.end - reserve
         improved = lkh = None
         if method == 'awism-ea':
