@@ -540,6 +540,9 @@ class _Run:
             result = sampled_tour(self.points, samples, self.r, deadline=self.deadline)
             if result is None:
                 self.cut(f'sa with {samples} samples')
+                # The incumbent is returned: the time left improves its headings.
+                if not self.deadline.cancelled():
+                    self.final()
             else:
                 self.sequence, self.headings, self.cost = result
                 self.lower_bound = math.nan
@@ -666,7 +669,16 @@ class _Run:
             result.estimate, result.generations, result.evaluations
         self.stop_reason = result.stop_reason
         if result.stop_reason != 'cancelled':
-            self.pick = result.sequence
+            # The EA's best goes to the final IRIS only if its own fitness ranks it
+            # ahead of the incumbent (a random start may not have got there in time).
+            if 'surrogate' in evaluator:
+                incumbent = evaluator['surrogate'].tour_estimate(self.sequence)
+            elif self.deadline.remaining() >= _EXACT_SETUP_SECONDS_PER_TARGET * self.n:
+                incumbent = evaluator['evaluate'](self.sequence)
+            else:
+                incumbent = math.inf
+            if result.estimate < incumbent:
+                self.pick = result.sequence
 
     def _fitness(self, method):
         """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
