@@ -14,6 +14,7 @@
 
 
 from pathlib import Path
+import re
 import threading
 import time
 
@@ -232,9 +233,58 @@ def test_requests_during_warm_up_are_queued_and_shutdown_joins(service):
     assert recorder.done.wait(60.0)
     assert svc.ready
     assert any(m.startswith('ready') for _, m in recorder.logs)
+    # Its budget counts from when planning could start: the whole time_limit, not what
+    # was left after the warm-up.
+    (planning,) = [m for _, m in recorder.logs if m.startswith('planning 8 targets')]
+    given = float(re.search(r'budget ([0-9.]+) s', planning).group(1))
+    assert 0.9 * 0.3 <= given <= 0.3
     svc.shutdown()
     assert threading.active_count() == before
     assert svc.submit(random_instance(8, 1.0, seed=11), 'map').startswith('rejected')
+
+
+def test_raising_callbacks_cost_only_their_message(service):
+    """A logger, subscriber or publisher that raises never stops the worker."""
+    delivered = []
+
+    def broken_log(level, message):
+        raise RuntimeError('logger down')
+
+    def broken_progress(request, event):
+        raise RuntimeError('subscriber down')
+
+    def flaky_result(request, tour, poses):
+        delivered.append(len(tour.sequence))
+        if len(delivered) == 1:
+            raise RuntimeError('publisher down')
+
+    svc = PlanningService({'time_limit': 0.2}, on_result=flaky_result,
+                          on_progress=broken_progress, on_log=broken_log, warm_up=False)
+    svc.start()
+    try:
+        for n in (6, 7):
+            svc.submit(random_instance(n, 1.0, seed=n), 'map')
+            deadline = time.perf_counter() + 30.0
+            while len(delivered) < n - 5 and time.perf_counter() < deadline:
+                time.sleep(0.005)
+        assert delivered == [6, 7]
+    finally:
+        svc.shutdown()
+
+
+def test_a_successful_cancel_means_nothing_is_delivered(service):
+    """Cancels at random moments: when cancel() says True, that set's result never comes."""
+    svc, recorder = service({'time_limit': 0.05, 'seed': 1})
+    rng = np.random.default_rng(0)
+    for k in range(30):
+        points = random_instance(20, 1.0, seed=100 + k)
+        svc.submit(points, 'map')
+        time.sleep(float(rng.uniform(0.0, 0.08)))
+        cancelled = svc.cancel()
+        wait_idle(svc)
+        answered = any(len(tour.points) == 20 and np.array_equal(tour.points, points)
+                       for _, _, tour, _ in recorder.results)
+        assert not (cancelled and answered), k
 
 
 def test_config_file_holds_every_default_with_its_type():
