@@ -679,6 +679,10 @@ class _Run:
                 incumbent = math.inf
             if result.estimate < incumbent:
                 self.pick = result.sequence
+                if method == 'awism-ea':
+                    # The EA's best is seldom a 2-opt optimum of its own fitness.
+                    self.pick = surrogate_two_opt(evaluator['surrogate'], result.sequence,
+                                                  self.deadline.share(_LOCAL_SEARCH_SHARE))
 
     def _fitness(self, method):
         """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
