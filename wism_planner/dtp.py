@@ -46,8 +46,8 @@ _POLISH_MIN_STEP = 1e-7
 # of the dynamic program): the polish costs about this many per target, and a first
 # guess of the seconds per unit (later ones use the rate measured in the run).
 _POLISH_UNITS_PER_TARGET = 1000
-# Zeroing one entry of the upper bound's weight matrices, in those units.
-_WEIGHT_UNITS = 0.05
+# Intervals a location has room for at first (doubled when full).
+_INITIAL_ROWS = 8
 _UPPER_BOUND_SECONDS_PER_UNIT = 6e-8
 # Predictions from a measured rate are taken this much longer (the rate grows with the
 # number of intervals; an upper bound's more, and it cannot be cut).
@@ -96,7 +96,39 @@ class DTPSolution:
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _update_edges(edges, points, starts, widths, counts, dirty, closed):
+def _block_offsets(rows, closed):
+    """
+    Return where each edge's block starts in a flat array, and the total size.
+
+    Edge e (location e to the next) holds a rows[e] x rows[e + 1] block, row-major:
+    entry (a, b) is at ``offsets[e] + a * rows[e + 1] + b``.  Sizing blocks by each
+    location's own rows keeps memory at the sum of the neighbours' products, not
+    n times the largest square.
+    """
+    n = rows.shape[0]
+    n_edges = n if closed else n - 1
+    offsets = np.zeros(max(n_edges, 1) + 1, dtype=np.int64)
+    for e in range(n_edges):
+        offsets[e + 1] = offsets[e] + rows[e] * rows[(e + 1) % n]
+    return offsets
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _relayout(old, old_offsets, old_rows, new_offsets, new_rows, counts, closed):
+    """Copy the valid entries (a < counts) of every block into a layout with more rows."""
+    n = counts.shape[0]
+    new = np.zeros(new_offsets[-1])
+    for e in range(n if closed else n - 1):
+        k = (e + 1) % n
+        for a in range(counts[e]):
+            for b in range(counts[k]):
+                new[new_offsets[e] + a * new_rows[k] + b] = \
+                    old[old_offsets[e] + a * old_rows[k] + b]
+    return new
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _update_edges(edges, offsets, rows, points, starts, widths, counts, dirty, closed):
     """Recompute the DIP of every edge entry that touches a dirty interval."""
     n = points.shape[0]
     n_edges = n if closed else n - 1
@@ -106,7 +138,7 @@ def _update_edges(edges, points, starts, widths, counts, dirty, closed):
         for a in range(counts[i]):
             for b in range(counts[k]):
                 if dirty[i, a] or dirty[k, b]:
-                    edges[e, a, b] = dip_kernel(
+                    edges[offsets[e] + a * rows[k] + b] = dip_kernel(
                         points[i, 0], points[i, 1], starts[i, a], widths[i, a],
                         points[k, 0], points[k, 1], starts[k, b], widths[k, b])[0]
     for i in range(n):
@@ -133,17 +165,18 @@ def _dirty_pairs(counts, dirty, closed):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _shortest_walk(weights, counts, closed, choice):
+def _shortest_walk(weights, offsets, rows, counts, closed, choice):
     """
     Shortest walk that picks one state per location, with edge weights ``weights``.
 
-    ``weights[e, a, b]`` is the cost from state a at location e to state b at the next
-    location.  Closed walks return to the starting state: one DP pass per state of the
-    location with the fewest states, O(min k * sum k_i k_(i+1)).  Writes the chosen
-    state per location into ``choice`` and returns the walk's cost.
+    ``weights[offsets[e] + a * rows[e + 1] + b]`` (see :func:`_block_offsets`) is the
+    cost from state a at location e to state b at the next location.  Closed walks
+    return to the starting state: one DP pass per state of the location with the
+    fewest states, O(min k * sum k_i k_(i+1)).  Writes the chosen state per location
+    into ``choice`` and returns the walk's cost.
     """
     n = counts.shape[0]
-    cap = weights.shape[1]
+    cap = counts.max()
     n_edges = n if closed else n - 1
     first = 0
     if closed:
@@ -173,12 +206,14 @@ def _shortest_walk(weights, counts, closed, choice):
                 k = (e + 1) % n
                 for b in range(counts[k]):
                     g[b] = np.inf
+                stride = rows[k]
                 for a in range(counts[i]):
                     fa = f[a]
                     if fa == np.inf:
                         continue
+                    row = offsets[e] + a * stride
                     for b in range(counts[k]):
-                        v = fa + weights[e, a, b]
+                        v = fa + weights[row + b]
                         if v < g[b]:
                             g[b] = v
                             if rep == 1:
@@ -237,8 +272,8 @@ def _split_selected(starts, widths, counts, dirty, choice, min_width, closed):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _dubins_matrix(points, candidates, n_candidates, closed, weights):
-    """Fill ``weights[e, a, b]`` with unit-radius Dubins lengths between candidate headings."""
+def _dubins_matrix(points, candidates, n_candidates, closed, weights, offsets):
+    """Fill the edge blocks of ``weights`` with unit-radius Dubins lengths (candidates)."""
     n = points.shape[0]
     n_edges = n if closed else n - 1
     for e in range(n_edges):
@@ -247,12 +282,13 @@ def _dubins_matrix(points, candidates, n_candidates, closed, weights):
         dy = points[k, 1] - points[e, 1]
         phi = _atan2(dy, dx)
         d = math.sqrt(dx * dx + dy * dy)
+        stride = n_candidates[k]
         for a in range(n_candidates[e]):
             alpha = candidates[e, a] - phi
-            row = weights[e, a]
+            row = offsets[e] + a * stride
             heads = candidates[k]
             for b in range(n_candidates[k]):
-                row[b] = _normalized_length(alpha, heads[b] - phi, d)
+                weights[row + b] = _normalized_length(alpha, heads[b] - phi, d)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -372,35 +408,50 @@ def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit
 
 
 class _IrisState:
-    """Interval lists and DIP edge matrices of one IRIS run (unit turning radius)."""
+    """
+    Interval lists and DIP edge blocks of one IRIS run (unit turning radius).
+
+    Each location has room for ``rows[i]`` intervals (doubled when full); edge blocks
+    are sized by their two locations' rooms, so memory follows the intervals where
+    they are, not n times the busiest location's square.
+    """
 
     def __init__(self, points, closed):
         self.points = points
         self.closed = closed
         n = points.shape[0]
         self.n_edges = n if closed else n - 1
-        self.capacity = 16
+        self.capacity = _INITIAL_ROWS
+        self.rows = np.full(n, _INITIAL_ROWS, dtype=np.int64)
         self.counts = np.ones(n, dtype=np.int64)
         self.starts = np.zeros((n, self.capacity))
         self.widths = np.zeros((n, self.capacity))
         self.widths[:, 0] = TWO_PI
         self.dirty = np.zeros((n, self.capacity), dtype=np.bool_)
         self.dirty[:, 0] = True
-        self.edges = np.zeros((max(self.n_edges, 1), self.capacity, self.capacity))
+        self.offsets = _block_offsets(self.rows, closed)
+        self.edges = np.zeros(self.offsets[-1])
         self.choice = np.zeros(n, dtype=np.int64)
 
     def _grow(self):
-        cap = 2 * self.capacity
-        n = self.points.shape[0]
-        for name in ('starts', 'widths', 'dirty'):
-            old = getattr(self, name)
-            new = np.zeros((n, cap), dtype=old.dtype)
-            new[:, :self.capacity] = old
-            setattr(self, name, new)
-        edges = np.zeros((self.edges.shape[0], cap, cap))
-        edges[:, :self.capacity, :self.capacity] = self.edges
-        self.edges = edges
-        self.capacity = cap
+        """Double the room of every full location (and the interval arrays if needed)."""
+        full = self.counts >= self.rows
+        if not np.any(full):
+            return
+        rows = np.where(full, 2 * self.rows, self.rows)
+        offsets = _block_offsets(rows, self.closed)
+        self.edges = _relayout(self.edges, self.offsets, self.rows, offsets, rows,
+                               self.counts, self.closed)
+        self.rows, self.offsets = rows, offsets
+        cap = int(rows.max())
+        if cap > self.capacity:
+            n = self.points.shape[0]
+            for name in ('starts', 'widths', 'dirty'):
+                old = getattr(self, name)
+                new = np.zeros((n, cap), dtype=old.dtype)
+                new[:, :self.capacity] = old
+                setattr(self, name, new)
+            self.capacity = cap
 
     def lower_bound_work(self):
         """Return the next lower bound's work: DIPs to recompute and the walk's steps."""
@@ -411,22 +462,21 @@ class _IrisState:
         return _DIP_UNITS * int(_dirty_pairs(counts, self.dirty, self.closed)) + starts * walk
 
     def lower_bound(self):
-        _update_edges(self.edges, self.points, self.starts, self.widths, self.counts,
-                      self.dirty, self.closed)
-        return _shortest_walk(self.edges, self.counts, self.closed, self.choice)
+        _update_edges(self.edges, self.offsets, self.rows, self.points, self.starts,
+                      self.widths, self.counts, self.dirty, self.closed)
+        return _shortest_walk(self.edges, self.offsets, self.rows, self.counts, self.closed,
+                              self.choice)
 
     def split(self, resolution):
-        if self.counts.max() >= self.capacity:
-            self._grow()
+        # A split adds at most one interval per location.
+        self._grow()
         return _split_selected(self.starts, self.widths, self.counts, self.dirty, self.choice,
                                TWO_PI / resolution, self.closed)
 
     def upper_bound_work(self):
-        """Return the next upper bound's work: candidate pairs, the polish, the matrices."""
+        """Return the next upper bound's work: candidate pairs, and the polish per target."""
         m = 2 * self.counts + 3
-        # The weight matrices are allocated for the busiest target (n m_max^2 entries).
-        allocation = _WEIGHT_UNITS * self.n_edges * (int(m.max()) + 1) ** 2
-        return int(np.dot(m, np.roll(m, -1)) + _POLISH_UNITS_PER_TARGET * len(m) + allocation)
+        return int(np.dot(m, np.roll(m, -1))) + _POLISH_UNITS_PER_TARGET * len(m)
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
@@ -445,10 +495,11 @@ class _IrisState:
             candidates[i, 2 * k:2 * k + 2] = lb_heads[i]
             if incumbent is not None:
                 candidates[i, 2 * k + 2] = incumbent[i]
-        weights = np.zeros((max(self.n_edges, 1), m, m))
-        _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights)
+        offsets = _block_offsets(n_candidates, self.closed)
+        weights = np.empty(offsets[-1])
+        _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights, offsets)
         choice = np.zeros(n, dtype=np.int64)
-        _shortest_walk(weights, n_candidates, self.closed, choice)
+        _shortest_walk(weights, offsets, n_candidates, n_candidates, self.closed, choice)
         headings = np.array([_mod2pi(candidates[i, choice[i]]) for i in range(n)])
         step = TWO_PI / max(int(self.counts.max()), 4)
         cost = _polish(self.points, headings, self.closed, step)
