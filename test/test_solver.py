@@ -105,6 +105,19 @@ def test_bad_input_raises_value_errors_naming_the_problem():
             plan_tour(points, **options)
 
 
+def test_seeds_and_numpy_scalars_are_validated_by_name():
+    """Bad seeds name 'seed'; numpy integers and floats are accepted as numbers."""
+    points = random_instance(6, 1.0, seed=2)
+    for seed in (-1, 1.5, 'abc', True):
+        with pytest.raises(ValueError, match='seed'):
+            plan_tour(points, time_limit=1.0, seed=seed)
+    tour = plan_tour(points, time_limit=1.0, seed=np.int64(3), max_generations=2,
+                     mutation_probability=np.float32(0.5))
+    assert sorted(tour.sequence) == list(range(6))
+    with pytest.raises(ValueError, match='mutation_probability'):
+        plan_tour(points, time_limit=1.0, mutation_probability=np.float64(1.5))
+
+
 def test_seeded_runs_with_an_evaluation_budget_are_reproducible():
     """Same seed and budget, same tour; another seed explores differently."""
     points = random_instance(40, 1.0, seed=5)

@@ -70,8 +70,11 @@ class EAParameters:
             raise ValueError(f'elite_size must be in [0, population_size = '
                              f'{self.population_size}); got {self.elite_size}')
         p = self.mutation_probability
-        if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
-            raise ValueError(f'mutation_probability must be in [0, 1]; got {p!r}')
+        # numpy scalars (np.float32(0.5)) are numbers too.
+        number = isinstance(p, (int, float, np.integer, np.floating)) and \
+            not isinstance(p, (bool, np.bool_))
+        if not number or not 0.0 <= p <= 1.0:
+            raise ValueError(f'mutation_probability must be a number in [0, 1]; got {p!r}')
 
 
 @nb.njit(cache=True, nogil=True)
@@ -238,8 +241,23 @@ class EAResult:
     final_fitness: np.ndarray
 
 
+def check_seed(seed):
+    """
+    Return ``seed`` if it is None, an integer >= 0 or a SeedSequence.
+
+    :raises ValueError: naming ``seed`` otherwise (numpy's own errors do not).
+    """
+    if seed is None or isinstance(seed, np.random.SeedSequence):
+        return seed
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) \
+            or seed < 0:
+        raise ValueError(f'seed must be None or an integer >= 0; got {seed!r}')
+    return int(seed)
+
+
 def seed_state(seed) -> np.ndarray:
     """Return the EA's random state from an int, a SeedSequence or None (fresh entropy)."""
+    seed = check_seed(seed)
     sequence = seed if isinstance(seed, np.random.SeedSequence) else \
         np.random.SeedSequence(seed)
     return sequence.generate_state(1, dtype=np.uint64)

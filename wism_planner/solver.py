@@ -49,7 +49,7 @@ from .baselines import alternating_headings, bisector_headings, sampled_tour, to
 from .budget import Deadline
 from .dtp import check_points, solve_dtp, tour_poses
 from .dubins import check_turning_radius
-from .ea import EAParameters, evolve, random_population
+from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
 from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
@@ -320,6 +320,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     if unknown:
         raise ValueError(f'unknown option(s) for {method!r}: {", ".join(sorted(unknown))}; '
                          f'valid: {", ".join(sorted(_OPTIONS[method])) or "none"}')
+    seed = check_seed(seed)
     keep, merged = _merge_duplicates(pts)
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
