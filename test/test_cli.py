@@ -228,6 +228,27 @@ def test_plan_bad_input_exits_2_without_traceback(args, message):
     assert 'Traceback' not in result.stderr
 
 
+@pytest.mark.parametrize('main', [plan_main, dtp_main])
+def test_outputs_that_cannot_be_written_are_refused_before_planning(main, tmp_path, capsys):
+    """A folder or an unknown picture format as output: exit 2 at once, nothing written."""
+    out = tmp_path / 'tour.json'
+    for extra in (['--plot', str(tmp_path)], ['--plot', str(tmp_path / 'tour.xyz')],
+                  ['--json', str(tmp_path)]):
+        t0 = time.perf_counter()
+        assert main(['--random', '6', '--time-limit', '5', '--quiet', *extra]) == 2
+        assert time.perf_counter() - t0 < 5.0
+        err = capsys.readouterr().err
+        assert 'error:' in err and extra[0] in err
+    assert main(['--random', '6', '--quiet', '--plot', str(tmp_path / 'tour.png'),
+                 '--json', str(out)]) == 0
+    assert not (tmp_path.parent / (tmp_path.name + '.png')).exists()
+    if main is plan_main:
+        json_out = tmp_path / 'step.json'
+        assert plan_main(['--random', '6', '--quiet', '--step', 'inf', '--json',
+                          str(json_out)]) == 2
+        assert '--step' in capsys.readouterr().err and not json_out.exists()
+
+
 def test_plan_reports_the_bad_line(tmp_path, capsys):
     """A malformed target file is reported with its line number."""
     targets = write(tmp_path, '0 0\n1 1\n2 nan\n')

@@ -45,6 +45,23 @@ def _targets_arguments(parser):
     parser.add_argument('--seed', type=int, default=0, help='seed for --random (default 0)')
 
 
+# What matplotlib's Agg canvas writes (the file's suffix picks the format).
+_PLOT_FORMATS = ('.png', '.pdf', '.svg', '.svgz', '.ps', '.eps', '.jpg', '.jpeg', '.tif',
+                 '.tiff', '.webp', '.pgf', '.raw', '.rgba')
+
+
+def _check_outputs(args) -> None:
+    """Raise ValueError for output paths that would fail only after planning."""
+    for flag, name in (('--plot', 'plot'), ('--json', 'json'), ('--csv-path', 'csv_path')):
+        value = getattr(args, name, None)
+        if value is not None and Path(value).is_dir():
+            raise ValueError(f'{flag} {value} is a folder; give a file name')
+    if getattr(args, 'plot', None) is not None and \
+            Path(args.plot).suffix.lower() not in _PLOT_FORMATS:
+        raise ValueError(f'--plot {args.plot}: the file name must end in one of '
+                         f'{", ".join(_PLOT_FORMATS)}')
+
+
 def _load_targets(args, seed):
     if args.targets is not None:
         return read_targets(args.targets)
@@ -82,6 +99,7 @@ def dtp_main(argv=None) -> int:
     parser = dtp_parser()
     args = parser.parse_args(argv)
     try:
+        _check_outputs(args)
         points = _load_targets(args, args.seed)
         sequence = etsp_sequence(points) if args.sequence == 'etsp' else np.arange(len(points))
         solution = solve_dtp(points, sequence, turning_radius=args.turning_radius,
@@ -199,8 +217,9 @@ def plan_main(argv=None) -> int:
     try:
         seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
         points = _load_targets(args, seed)
-        if args.step is not None and not args.step > 0:
-            raise ValueError(f'--step must be positive; got {args.step}')
+        _check_outputs(args)
+        if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
+            raise ValueError(f'--step must be a positive number of metres; got {args.step}')
         step = args.step if args.step is not None else 0.1 * args.turning_radius
         # Kernels compile (first run) or load from numba's cache outside the budget.
         warm_up(args.method, args.model)
