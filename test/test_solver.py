@@ -93,6 +93,9 @@ def test_bad_input_raises_value_errors_naming_the_problem():
     bad[4, 1] = np.inf
     with pytest.raises(ValueError, match='point 4'):
         plan_tour(bad, time_limit=1.0)
+    with pytest.raises(ValueError, match='point 3'):
+        plan_tour(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1e154, 0.0]]),
+                  time_limit=1.0)
     with pytest.raises(ValueError, match='method'):
         plan_tour(points, time_limit=1.0, method='genetic')
     with pytest.raises(ValueError, match='unknown option'):

@@ -46,6 +46,8 @@ _POLISH_MIN_STEP = 1e-7
 # of the dynamic program): the polish costs about this many per target, and a first
 # guess of the seconds per unit (later ones use the rate measured in the run).
 _POLISH_UNITS_PER_TARGET = 1000
+# Coordinates at or above this (m) would overflow squared distances.
+_MAX_COORDINATE = 1e150
 # Intervals a location has room for at first (doubled when full).
 _INITIAL_ROWS = 8
 _UPPER_BOUND_SECONDS_PER_UNIT = 6e-8
@@ -373,6 +375,12 @@ def check_points(points) -> np.ndarray:
     if not np.all(finite):
         bad = int(np.flatnonzero(~finite)[0])
         raise ValueError(f'points must be finite; point {bad} is {pts[bad].tolist()}')
+    huge = np.any(np.abs(pts) >= _MAX_COORDINATE, axis=1)
+    if np.any(huge):
+        # Squared distances of such coordinates overflow to inf.
+        bad = int(np.flatnonzero(huge)[0])
+        raise ValueError(f'points must lie within {_MAX_COORDINATE:g} m of the origin; point '
+                         f'{bad} is {pts[bad].tolist()}')
     return pts
 
 
