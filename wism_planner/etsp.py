@@ -347,6 +347,23 @@ def _move_segment(tour, pos, first, length, after, flip, scratch):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
+def next_active(active, cursor):
+    """
+    Return the next target with its don't-look bit off, from ``cursor[0]`` on; or -1.
+
+    The cursor moves past the target returned; -1 means none is active (a local
+    search is at its local optimum).
+    """
+    n = active.shape[0]
+    for _ in range(n):
+        a = cursor[0]
+        cursor[0] = (a + 1) % n
+        if active[a]:
+            return a
+    return -1
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
 def _improve(points, tour, pos, neighbours, active, cursor, max_steps, scratch):
     """
     2-opt and Or-opt (segments of 1-3) moves from active targets; don't-look bits.
@@ -356,17 +373,10 @@ def _improve(points, tour, pos, neighbours, active, cursor, max_steps, scratch):
     """
     n = tour.shape[0]
     eps = 1e-12
-    steps = 0
-    idle = 0
-    while steps < max_steps:
-        if idle >= n:
+    for _ in range(max_steps):
+        a = next_active(active, cursor)
+        if a < 0:
             return True
-        a = cursor[0]
-        cursor[0] = (a + 1) % n
-        if not active[a]:
-            idle += 1
-            continue
-        steps += 1
         improved = False
         i = pos[a]
         # 2-opt, both tour directions: replace (a, succ a), (c, succ c) by (a, c), ...
@@ -436,11 +446,8 @@ def _improve(points, tour, pos, neighbours, active, cursor, max_steps, scratch):
                         break
                 if improved:
                     break
-        if improved:
-            idle = 0
-        else:
+        if not improved:
             active[a] = False
-            idle += 1
     return False
 
 

@@ -28,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from .budget import Deadline
-from .etsp import neighbour_lists, reverse_stretch, start_at_zero
+from .etsp import neighbour_lists, next_active, reverse_stretch, start_at_zero
 from .surrogate import chain_cost, TourEstimator
 
 # Nearest neighbours per target tried as new successors.
@@ -109,17 +109,10 @@ def _improve(pts, tour, pos, neighbours, active, cursor, max_steps, w, model, ca
     adjacent to a: reversing i+1..j (c follows a) and j..i-1 (c precedes a).
     """
     n = tour.shape[0]
-    steps = 0
-    idle = 0
-    while steps < max_steps:
-        if idle >= n:
+    for _ in range(max_steps):
+        a = next_active(active, cursor)
+        if a < 0:
             return True
-        a = cursor[0]
-        cursor[0] = (a + 1) % n
-        if not active[a]:
-            idle += 1
-            continue
-        steps += 1
         improved = False
         for m in range(neighbours.shape[1]):
             c = neighbours[a, m]
@@ -140,11 +133,8 @@ def _improve(pts, tour, pos, neighbours, active, cursor, max_steps, w, model, ca
                     break
             if improved:
                 break
-        if improved:
-            idle = 0
-        else:
+        if not improved:
             active[a] = False
-            idle += 1
     return False
 
 
