@@ -602,7 +602,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         seconds_per_unit = measured
         if cost < best_cost:
             best_cost, best_headings = cost, headings
-        gap = _gap(best_cost, lower)
+        gap = relative_gap(best_cost, lower)
         if out_of_time:
             stop_reason = 'cancelled' if cancelled else 'time_limit'
             break
@@ -618,7 +618,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
                      t0, stop_reason)
 
 
-def _gap(cost, lower):
+def relative_gap(cost: float, lower: float) -> float:
+    """Return (cost - lower) / cost, at least 0 (0 for a zero-length tour)."""
     if cost <= 0.0:
         return 0.0
     return max(0.0, (cost - lower) / cost)
@@ -631,9 +632,10 @@ def _solution(seq, headings, cost, lower, closed, r, intervals, max_intervals, r
     seq.flags.writeable = False
     headings.flags.writeable = False
     return DTPSolution(sequence=seq, headings=headings, cost=float(cost),
-                       lower_bound=float(lower), gap=_gap(cost, lower), closed=closed,
-                       turning_radius=r, intervals=intervals, max_intervals=max_intervals,
-                       resolution=resolution, iterations=iterations,
+                       lower_bound=float(lower), gap=relative_gap(cost, lower),
+                       closed=closed, turning_radius=r, intervals=intervals,
+                       max_intervals=max_intervals, resolution=resolution,
+                       iterations=iterations,
                        elapsed=time.perf_counter() - t0, stop_reason=stop_reason)
 
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline
-from .dtp import check_points, solve_dtp, tour_poses
+from .dtp import check_points, relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
@@ -335,8 +335,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
         array.flags.writeable = False
     frozen_points = pts.copy()
     frozen_points.flags.writeable = False
-    gap = math.nan if math.isnan(run.lower_bound) else \
-        (0.0 if run.cost <= 0.0 else max(0.0, (run.cost - run.lower_bound) / run.cost))
+    gap = math.nan if math.isnan(run.lower_bound) else relative_gap(run.cost, run.lower_bound)
     return Tour(points=frozen_points, sequence=full_sequence, headings=full_headings,
                 cost=float(run.cost), lower_bound=float(run.lower_bound), gap=float(gap),
                 estimate=float(run.estimate), evaluations=int(run.evaluations),
