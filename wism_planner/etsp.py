@@ -78,9 +78,8 @@ class LkhRun:
 
     With a finite ``deadline`` LKH gets a share of it as its own TIME_LIMIT (which
     bounds its search, not its preprocessing), and the ``fast`` parameters when the
-    default ones would not fit; the child
-    is killed when the deadline passes or on :meth:`close` (use it as a context
-    manager), so it never outlives its caller.
+    default ones would not fit; the child is killed when the deadline passes or on
+    :meth:`close` (use it as a context manager), so it never outlives its caller.
     """
 
     def __init__(self, problem: str, n: int, runs: int = 1, deadline: Deadline | None = None,

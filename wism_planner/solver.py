@@ -18,9 +18,11 @@ The planner front end: ``plan_tour`` and its result, ``Tour``.
 
 Methods (``method=``):
 
-- ``'awism-ea'`` (the default): anytime WiSM-EA: our Euclidean tour as incumbent
-  and in the initial population (with N - 1 random permutations), LKH improving it
-  in a child process meanwhile (its tour joins the population when it arrives);
+- ``'awism-ea'`` (the default): anytime WiSM-EA: our Euclidean tour as incumbent,
+  improved by 2-opt on the surrogate; that optimum, the incumbent and random
+  permutations start the EA, LKH runs in a child process meanwhile (its tour joins
+  the population when it arrives), and the EA's best gets another 2-opt; from 2000
+  targets on, the 2-opt optimum goes straight to the final IRIS;
 - ``'wism-ea'``: the paper's WiSM-EA: the EA over sequences from random permutations
   with the windowing surrogate as fitness, then IRIS headings for the best sequence;
 - ``'iwism-ea'``: the same, the initial population being the Euclidean TSP tour;
@@ -34,9 +36,9 @@ Methods (``method=``):
 
 Every run goes through the same phases on one :class:`~wism_planner.budget.Deadline`:
 construct (our Euclidean tour, then quick IRIS headings: the incumbent, within
-milliseconds), lkh, search (the EA), final (IRIS on the incumbent's sequence to the
-gap or the deadline).  ``time_limit`` is the whole budget: the EA stops early enough
-for the final IRIS to finish within it.
+milliseconds), lkh, search (the EA), final (IRIS on the search's pick, or else the
+incumbent's sequence, to the gap or the deadline).  ``time_limit`` is the whole
+budget: the EA stops early enough for the final IRIS to finish within it.
 """
 
 from dataclasses import dataclass, field
@@ -88,8 +90,8 @@ _IRIS_LARGE_SHARE = 0.8
 # seconds per target are always reserved for them.
 _IRIS_MIN_SECONDS_PER_TARGET = 5e-6
 # Setting up the EA (a random population, the surrogate, the first evaluation) costs
-# about this many seconds per target and per target and individual; the search is
-# left out when the budget before the final reserve cannot cover it.
+# about this many seconds per target, plus this many per target and individual; the
+# search is left out when the budget before the final reserve cannot cover it.
 _EA_SETUP_SECONDS_PER_TARGET = 3e-6
 _EA_SETUP_SECONDS_PER_GENE = 2e-8
 # The exact fitnesses (open IRIS per window, closed IRIS) cost this much per target for
@@ -104,9 +106,6 @@ _CONSTRUCT_SHARE = 0.1
 _QUICK_K_MAX = 16
 _QUICK_GAP = 0.02
 _QUICK_SHARE = 0.2
-# The incumbent's own quick headings may take more: at large n one upper bound takes
-# longer than the search can use.
-_CONSTRUCT_QUICK_SHARE = 0.2
 _QUICK_SECONDS_PER_TARGET = 2e-4
 # During the EA, the true length of its best sequence is measured at most this often
 # (s), and with at most this share of the search's time.
@@ -419,7 +418,7 @@ class _Run:
         """Build the incumbent: our Euclidean tour with bisector, then quick IRIS headings."""
         sequence = euclidean_tour(self.points, self.deadline.share(_CONSTRUCT_SHARE))
         self.offer(sequence, bisector_headings(self.points, sequence))
-        self.quick_headings(sequence, share=_CONSTRUCT_QUICK_SHARE)
+        self.quick_headings(sequence)
 
     def quick_headings(self, sequence, share=_QUICK_SHARE) -> bool:
         """Offer ``sequence`` with quick IRIS headings if the budget allows them."""
