@@ -46,10 +46,6 @@ _POLISH_MIN_STEP = 1e-7
 # of the dynamic program): the polish costs about this many per target, and a first
 # guess of the seconds per unit (later ones use the rate measured in the run).
 _POLISH_UNITS_PER_TARGET = 1000
-# Coordinates at or above this (m) would overflow squared distances.
-_MAX_COORDINATE = 1e150
-# Intervals a location has room for at first (doubled when full).
-_INITIAL_ROWS = 8
 _UPPER_BOUND_SECONDS_PER_UNIT = 6e-8
 # Predictions from a measured rate are taken this much longer (the rate grows with the
 # number of intervals; an upper bound's more, and it cannot be cut).
@@ -63,6 +59,10 @@ _DIP_UNITS = 20
 _LOWER_BOUND_SECONDS_PER_UNIT = 1e-7
 # Sweeps over all headings per polish step size.
 _POLISH_SWEEPS = 3
+# Coordinates at or above this (m) would overflow squared distances.
+_MAX_COORDINATE = 1e150
+# Intervals a location has room for at first (doubled when full).
+_INITIAL_ROWS = 8
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ class DTPSolution:
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _block_offsets(rows, closed):
     """
-    Return where each edge's block starts in a flat array, and the total size.
+    Return where each edge's block starts in a flat array (the last entry: the size).
 
     Edge e (location e to the next) holds a rows[e] x rows[e + 1] block, row-major:
     entry (a, b) is at ``offsets[e] + a * rows[e + 1] + b``.  Sizing blocks by each
