@@ -240,7 +240,7 @@ class PlanningService:
         try:
             pts = check_points(points)
         except ValueError as error:
-            self._log_error(f'target set rejected: {error}')
+            self._log('error', f'target set rejected: {error}')
             return f'rejected: {error}'
         with self._lock:
             if self._stopping:
@@ -285,24 +285,10 @@ class PlanningService:
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout)
 
-    # Callbacks: each severity on its own line (rclpy keys log calls by their line), and
-    # a raising callback only costs its message.
-
-    def _log_info(self, message):
+    def _log(self, level, message):
+        """Pass a log line to on_log; a raising callback only costs its message."""
         try:
-            self._on_log('info', message)
-        except Exception:  # noqa: B902 - a broken logger must not stop planning
-            pass
-
-    def _log_warning(self, message):
-        try:
-            self._on_log('warning', message)
-        except Exception:  # noqa: B902 - a broken logger must not stop planning
-            pass
-
-    def _log_error(self, message):
-        try:
-            self._on_log('error', message)
+            self._on_log(level, message)
         except Exception:  # noqa: B902 - a broken logger must not stop planning
             pass
 
@@ -313,9 +299,9 @@ class PlanningService:
             try:
                 seconds = warm_up(self._parameters['method'],
                                   self._parameters['model_path'] or None)
-                self._log_info(f'ready (kernels loaded in {seconds:.1f} s)')
+                self._log('info', f'ready (kernels loaded in {seconds:.1f} s)')
             except Exception as error:  # noqa: B902 - the node must survive a broken model
-                self._log_error(f'warm-up failed: {error}')
+                self._log('error', f'warm-up failed: {error}')
         self._ready_at = time.perf_counter()
         self._ready.set()
         while True:
@@ -331,7 +317,7 @@ class PlanningService:
             try:
                 self._plan(request)
             except Exception:  # noqa: B902 - log and keep serving
-                self._log_error('planning failed unexpectedly:\n' + traceback.format_exc())
+                self._log('error', 'planning failed unexpectedly:\n' + traceback.format_exc())
                 with self._lock:
                     self._last_key = None
             finally:
@@ -347,13 +333,13 @@ class PlanningService:
         budget = p['time_limit'] - (time.perf_counter() - start)
         if budget <= 0.0:
             budget = 1e-3
-        self._log_info(f'planning {n} targets in frame {request.frame_id!r}: budget '
-                       f'{budget:.3f} s of time_limit {p["time_limit"]:g} s, method '
-                       f'{p["method"]}')
+        self._log('info', f'planning {n} targets in frame {request.frame_id!r}: budget '
+                  f'{budget:.3f} s of time_limit {p["time_limit"]:g} s, method '
+                  f'{p["method"]}')
         if n > 3 and p['time_limit'] < _SECONDS_PER_TARGET * n:
-            self._log_warning(f'{n} targets in {p["time_limit"]:g} s is a tight budget '
-                              f'(about {_SECONDS_PER_TARGET * n:g} s or more gives a good '
-                              'tour); planning anyway')
+            self._log('warning', f'{n} targets in {p["time_limit"]:g} s is a tight budget '
+                      f'(about {_SECONDS_PER_TARGET * n:g} s or more gives a good '
+                      'tour); planning anyway')
         rate = p['cost_rate']
         last = {'time': -math.inf}
 
@@ -364,7 +350,7 @@ class PlanningService:
                 try:
                     self._on_progress(request, event)
                 except Exception:  # noqa: B902 - a broken subscriber must not stop planning
-                    self._log_error('progress callback failed:\n' + traceback.format_exc())
+                    self._log('error', 'progress callback failed:\n' + traceback.format_exc())
 
         options = {'k_max': p['k_max']}
         if p['method'] in EA_METHODS:
@@ -383,13 +369,13 @@ class PlanningService:
                              on_progress=on_progress, should_stop=self._cancel.is_set,
                              **options)
         except ValueError as error:
-            self._log_error(f'target set rejected: {error}')
+            self._log('error', f'target set rejected: {error}')
             return
         for duplicate, kept in tour.merged:
-            self._log_warning(f'target {duplicate} duplicates target {kept}; they are '
-                              'visited together')
+            self._log('warning', f'target {duplicate} duplicates target {kept}; they are '
+                      'visited together')
         for warning in tour.warnings:
-            self._log_warning(warning)
+            self._log('warning', warning)
         poses = self._path(tour, p)
         with self._lock:
             # Decided under the lock cancel() takes: either it came first and nothing is
@@ -399,20 +385,20 @@ class PlanningService:
                 self._current = None
         if cancelled:
             self.cancelled += 1
-            self._log_info(f'plan for {n} targets cancelled after '
-                           f'{time.perf_counter() - request.received:.2f} s')
+            self._log('info', f'plan for {n} targets cancelled after '
+                      f'{time.perf_counter() - request.received:.2f} s')
             return
         self.completed += 1
         try:
             self._on_result(request, tour, poses)
         except Exception:  # noqa: B902 - a failed publish must not stop planning
-            self._log_error('publishing the tour failed:\n' + traceback.format_exc())
+            self._log('error', 'publishing the tour failed:\n' + traceback.format_exc())
         bound = 'no lower bound' if math.isnan(tour.lower_bound) else \
             f'lower bound {tour.lower_bound:.3f} m, gap {100 * tour.gap:.2f} %'
-        self._log_info(f'planned {n} targets: cost {tour.cost:.3f} m, {bound}, '
-                       f'{tour.generations} generations, {tour.evaluations} evaluations, '
-                       f'{time.perf_counter() - request.received:.2f} s, stopped on '
-                       f'{tour.stop_reason}')
+        self._log('info', f'planned {n} targets: cost {tour.cost:.3f} m, {bound}, '
+                  f'{tour.generations} generations, {tour.evaluations} evaluations, '
+                  f'{time.perf_counter() - request.received:.2f} s, stopped on '
+                  f'{tour.stop_reason}')
 
     def _path(self, tour, p):
         """Sample the tour every path_resolution m, coarser if max_path_poses needs it."""
@@ -423,11 +409,11 @@ class PlanningService:
             budget = p['max_path_poses'] - 2 * len(tour.sequence)
             step = tour.cost / budget if budget > 0 else math.inf
             if not math.isfinite(step):
-                self._log_warning(f'{len(tour.sequence)} targets need more than '
-                                  f'max_path_poses = {p["max_path_poses"]} poses; the path '
-                                  'holds the targets alone')
+                self._log('warning', f'{len(tour.sequence)} targets need more than '
+                          f'max_path_poses = {p["max_path_poses"]} poses; the path '
+                          'holds the targets alone')
                 return tour.sample(max(tour.cost, 1.0) * 2.0)
-            self._log_warning(f'the {tour.cost:.1f} m tour at path_resolution '
-                              f'{p["path_resolution"]:g} m would exceed max_path_poses = '
-                              f'{p["max_path_poses"]}; sampled every {step:.4g} m')
+            self._log('warning', f'the {tour.cost:.1f} m tour at path_resolution '
+                      f'{p["path_resolution"]:g} m would exceed max_path_poses = '
+                      f'{p["max_path_poses"]}; sampled every {step:.4g} m')
         return tour.sample(step)
