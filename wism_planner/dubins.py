@@ -50,6 +50,12 @@ def _mod2pi(x):
     return 0.0 if y > TWO_PI - _LOOP_EPS else y
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _wrap_pi(x):
+    """Return the angle ``x`` wrapped to [-pi, pi) (the ROS yaw convention)."""
+    return x - TWO_PI * np.floor((x + math.pi) / TWO_PI)
+
+
 # Polynomial kernels for atan2 and sin/cos, accurate to a few ulp: libm's calls cost
 # 12-20 ns each and dominated the maneuver; these inline and overlap.  Least-squares
 # fits in 40-digit arithmetic on the reduced ranges (atan: |z| <= tan(pi/12); sin, cos:
@@ -360,13 +366,13 @@ def _sample_maneuver(x1, y1, theta1, x2, y2, theta2, turning_radius, step, steer
         px, py, pth = _advance(sx[k], sy[k], sth[k], steering[word, k], s, turning_radius)
         out[i, 0] = px
         out[i, 1] = py
-        out[i, 2] = pth - TWO_PI * np.floor((pth + math.pi) / TWO_PI)
+        out[i, 2] = _wrap_pi(pth)
     out[0, 0] = x1
     out[0, 1] = y1
-    out[0, 2] = theta1 - TWO_PI * np.floor((theta1 + math.pi) / TWO_PI)
+    out[0, 2] = _wrap_pi(theta1)
     out[n_samples - 1, 0] = x2
     out[n_samples - 1, 1] = y2
-    out[n_samples - 1, 2] = theta2 - TWO_PI * np.floor((theta2 + math.pi) / TWO_PI)
+    out[n_samples - 1, 2] = _wrap_pi(theta2)
     return out
 
 
