@@ -13,13 +13,14 @@
 # limitations under the License.
 
 
+import itertools
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from wism_planner.dtp import solve_dtp
+from wism_planner.dtp import leg_heading_cost, leg_headings, solve_dtp
 from wism_planner.dubins import dubins_length, dubins_lengths
 
 GDIP_N10 = Path(__file__).resolve().parents[1] / 'test' / 'data' / 'gdip-n10.txt'
@@ -69,6 +70,49 @@ def test_iris_brackets_dense_sampling(n, seed):
     k360 = dense_optimum(points, sequence, 1.0, 360)
     assert solution.lower_bound <= k360 + 1e-9
     assert solution.cost <= k360 * 1.002
+
+
+def straight_run(count, spacing, angle):
+    """``count`` points on a line at ``angle`` (rad), ``spacing`` apart, in order."""
+    steps = np.arange(count)[:, None] * spacing
+    return steps * np.array([math.cos(angle), math.sin(angle)]) + np.array([3.0, -2.0])
+
+
+@pytest.mark.parametrize('spacing, angle', [(0.003, 0.3), (0.02, 1.9), (0.2, -2.4)])
+def test_straight_runs_far_below_the_radius_get_their_straight_path(spacing, angle):
+    """In order, collinear points cost their distance: no path is shorter, the line is one."""
+    points = straight_run(6, spacing, angle)
+    solution = solve_dtp(points, np.arange(6), closed=False, turning_radius=1.0)
+    assert solution.cost == pytest.approx(5 * spacing, rel=1e-6)
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_nearly_straight_runs_far_below_the_radius_close_the_gap(seed):
+    """Runs 0.003 rho apart with 10 % jitter: a tour within 0.1 % of the proven bound."""
+    rng = np.random.default_rng(seed)
+    points = straight_run(4, 0.003, rng.uniform(-3, 3)) + rng.normal(size=(4, 2)) * 3e-4
+    solution = solve_dtp(points, np.arange(4), closed=False, gap_tolerance=1e-3)
+    assert solution.cost <= 1.001 * solution.lower_bound
+    legs = leg_lengths(points, np.arange(4), solution.headings, 1.0, False)
+    assert sum(legs) == pytest.approx(solution.cost, rel=1e-9)
+
+
+@pytest.mark.parametrize('n, closed, scale, seed', [(4, False, 0.05, 0), (5, True, 1.0, 1),
+                                                     (6, False, 3.0, 2), (5, True, 0.01, 3)])
+def test_leg_heading_cost_is_the_best_tour_over_leg_headings(n, closed, scale, seed):
+    """The dynamic programme equals brute force over every choice of the 3 leg headings."""
+    points = np.random.default_rng(seed).normal(size=(n, 2)) * scale
+    candidates = np.empty((n, 3))
+    leg_headings(points, closed, candidates)
+    legs = range(n) if closed else range(n - 1)
+    best = min(sum(dubins_length((*points[i], candidates[i, choice[i]]),
+                                 (*points[(i + 1) % n], candidates[(i + 1) % n,
+                                                                   choice[(i + 1) % n]]))
+                   for i in legs)
+               for choice in itertools.product(range(3), repeat=n))
+    cost = leg_heading_cost(points, closed, np.empty((n, 3)))
+    assert cost == pytest.approx(best, rel=1e-12, abs=1e-12)
+    assert cost >= solve_dtp(points, np.arange(n), closed=closed).lower_bound - 1e-9
 
 
 @pytest.mark.parametrize('turning_radius, closed', [(1.0, True), (0.4, False), (2.5, True)])

@@ -34,7 +34,7 @@ import time
 import numba as nb
 import numpy as np
 
-from .dubins import (_atan2, _mod2pi, _normalized_length, check_turning_radius,
+from .dubins import (_atan2, _mod2pi, _normalized_length, _wrap_pi, check_turning_radius,
                      dubins_length_kernel, sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
 
@@ -61,6 +61,9 @@ _LOWER_BOUND_SECONDS_PER_UNIT = 1e-7
 _POLISH_SWEEPS = 3
 # Coordinates at or above this (m) would overflow squared distances.
 _MAX_COORDINATE = 1e150
+# Upper-bound candidates per location besides two per interval (bound, midpoint): the
+# lower bound's arrival and departure headings and the three leg headings.
+_FIXED_CANDIDATES = 5
 # Intervals a location has room for at first (doubled when full).
 _INITIAL_ROWS = 8
 
@@ -294,6 +297,78 @@ def _dubins_matrix(points, candidates, n_candidates, closed, weights, offsets):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
+def leg_headings(points, closed, out):
+    """
+    Fill ``out`` (n, 3) with each location's incoming and outgoing leg direction (rad).
+
+    The third column is their bisector (the smaller turn); an end of an open sequence
+    takes its one leg's direction in all three.  With legs far below the turning radius
+    a heading must match these to a fraction of the leg, finer than any interval
+    resolution, so the upper bound offers them as candidates.
+    """
+    n = points.shape[0]
+    for i in range(n):
+        has_prev = closed or i > 0
+        has_next = closed or i < n - 1
+        p = (i - 1) % n
+        k = (i + 1) % n
+        incoming = 0.0
+        outgoing = 0.0
+        if has_prev:
+            incoming = _atan2(points[i, 1] - points[p, 1], points[i, 0] - points[p, 0])
+        if has_next:
+            outgoing = _atan2(points[k, 1] - points[i, 1], points[k, 0] - points[i, 0])
+        if not has_prev:
+            incoming = outgoing
+        if not has_next:
+            outgoing = incoming
+        out[i, 0] = incoming
+        out[i, 1] = outgoing
+        out[i, 2] = incoming + 0.5 * _wrap_pi(outgoing - incoming)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def leg_heading_cost(points, closed, candidates):
+    """
+    Length (unit radius) of the shortest tour of ``points`` on :func:`leg_headings`.
+
+    A feasible tour, so an upper bound on the DTP's optimum; near-straight runs of
+    close locations get their straight path.  ``candidates`` is (n, 3) scratch space,
+    left holding the leg headings.
+    """
+    n = points.shape[0]
+    leg_headings(points, closed, candidates)
+    costs = np.empty(3)
+    following = np.empty(3)
+    best = np.inf
+    # An end of an open sequence has one heading, not three; a closed tour returns to
+    # the heading it starts from.
+    for start in range(3 if closed else 1):
+        costs[0] = 0.0
+        count = 1
+        for k in range(1, n + 1 if closed else n):
+            i = k - 1
+            j = k % n
+            dx = points[j, 0] - points[i, 0]
+            dy = points[j, 1] - points[i, 1]
+            phi = _atan2(dy, dx)
+            d = math.sqrt(dx * dx + dy * dy)
+            n_next = 1 if k == n or k == n - 1 and not closed else 3
+            for b in range(n_next):
+                beta = (candidates[0, start] if k == n else candidates[j, b]) - phi
+                following[b] = np.inf
+                for a in range(count):
+                    alpha = (candidates[0, start] if k == 1 else candidates[i, a]) - phi
+                    following[b] = min(following[b],
+                                       costs[a] + _normalized_length(alpha, beta, d))
+            for b in range(n_next):
+                costs[b] = following[b]
+            count = n_next
+        best = min(best, costs[0])
+    return best
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
 def _leg(points, i, k, hi, hk):
     return dubins_length_kernel(points[i, 0], points[i, 1], hi, points[k, 0], points[k, 1], hk,
                                 1.0)
@@ -483,7 +558,7 @@ class _IrisState:
 
     def upper_bound_work(self):
         """Return the next upper bound's work: candidate pairs, and the polish per target."""
-        m = 2 * self.counts + 3
+        m = 2 * self.counts + _FIXED_CANDIDATES + 1
         return int(np.dot(m, np.roll(m, -1))) + _POLISH_UNITS_PER_TARGET * len(m)
 
     def upper_bound(self, incumbent):
@@ -492,7 +567,9 @@ class _IrisState:
         lb_heads = np.empty((n, 2))
         _lower_bound_headings(self.points, self.starts, self.widths, self.choice, self.closed,
                               lb_heads)
-        extra = 3 if incumbent is not None else 2
+        legs = np.empty((n, 3))
+        leg_headings(self.points, self.closed, legs)
+        extra = _FIXED_CANDIDATES + (incumbent is not None)
         m = 2 * int(self.counts.max()) + extra
         candidates = np.zeros((n, m))
         n_candidates = 2 * self.counts + extra
@@ -501,8 +578,9 @@ class _IrisState:
             candidates[i, :k] = self.starts[i, :k]
             candidates[i, k:2 * k] = self.starts[i, :k] + 0.5 * self.widths[i, :k]
             candidates[i, 2 * k:2 * k + 2] = lb_heads[i]
+            candidates[i, 2 * k + 2:2 * k + 5] = legs[i]
             if incumbent is not None:
-                candidates[i, 2 * k + 2] = incumbent[i]
+                candidates[i, 2 * k + 5] = incumbent[i]
         offsets = _block_offsets(n_candidates, self.closed)
         weights = np.empty(offsets[-1])
         _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights, offsets)
