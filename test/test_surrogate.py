@@ -82,6 +82,17 @@ def test_predictions_never_undercut_the_polyline(features):
     assert np.all(model.predict(windows_xy) >= polyline - 1e-12)
 
 
+@pytest.mark.parametrize('spacing', [0.003, 0.05, 0.5])
+def test_straight_windows_cost_their_length_at_any_scale(spacing):
+    """Collinear points in order cost their distance (a line is a path; none is shorter)."""
+    rng = np.random.default_rng(4)
+    angles = rng.uniform(-np.pi, np.pi, 50)
+    steps = np.arange(4)[None, :, None] * spacing
+    windows_xy = steps * np.stack([np.cos(angles), np.sin(angles)], 1)[:, None, :]
+    windows_xy += rng.normal(size=(50, 1, 2))
+    np.testing.assert_allclose(load_model().predict(windows_xy), 3 * spacing, rtol=1e-6)
+
+
 def test_cached_estimates_equal_uncached_ones():
     """The table returns what the network computes, with and without evictions."""
     points = random_instance(60, 1.0, seed=3)

@@ -44,7 +44,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .dtp import check_points, check_sequence
+from .dtp import check_points, check_sequence, leg_heading_cost
 from .dubins import check_turning_radius
 
 FEATURE_SETS = ('paper', 'canonical', 'invariant')
@@ -54,6 +54,14 @@ MODEL_FORMAT = 'wism-mlp-1'
 DEFAULT_MODEL = Path(__file__).resolve().parent / 'models' / 'wism-w3.npz'
 # Leg lengths l (turning radii) enter the 'invariant' features as l / (l + _SQUASH).
 _SQUASH = 2.0
+# Windows with a leg shorter than _SHORT_LEG (turning radii) whose predicted cost exceeds
+# their polyline by over _LOOP_RESIDUAL are also costed by a feasible path on leg
+# headings (dtp.leg_heading_cost): the model, trained on few such windows and on IRIS
+# labels that missed the straight path of near-straight runs, takes those for loops.
+# Measured (8 seeds, 1 s): clusters at 0.01 rho -6 %, n = 100 d = 10 -2 %, d = 100 +2 %;
+# without the residual gate d = 10 came out 2 % worse.
+_SHORT_LEG = 1.0
+_LOOP_RESIDUAL = 1.0
 # Fibonacci hashing constant (2^64 / golden ratio) for the window-cost table.
 _HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
 
@@ -167,6 +175,16 @@ def _mlp(x, weights, biases, h0, h1):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
+def _shortest_leg(pts, idx):
+    shortest = np.inf
+    for j in range(idx.shape[0] - 1):
+        dx = pts[idx[j + 1], 0] - pts[idx[j], 0]
+        dy = pts[idx[j + 1], 1] - pts[idx[j], 1]
+        shortest = min(shortest, math.sqrt(dx * dx + dy * dy))
+    return shortest
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
 def _predict_window(pts, idx, model, work):
     """Predicted open-DTP cost (unit radius) of window ``pts[idx]``."""
     weights, biases, x_mean, x_std, y_scale, options = model
@@ -177,8 +195,17 @@ def _predict_window(pts, idx, model, work):
     y = _mlp(features, weights, biases, h0, h1) * y_scale[1] + y_scale[0]
     if options[2] == 1:
         # The residual over the polyline is >= 0: Dubins paths are never shorter.
-        return polyline + max(y, 0.0)
-    return max(y, polyline)
+        y = polyline + max(y, 0.0)
+    else:
+        y = max(y, polyline)
+    if y - polyline > _LOOP_RESIDUAL and _shortest_leg(pts, idx) < _SHORT_LEG:
+        # The open-DTP cost is at most that of any feasible path.
+        window = work[4]
+        for j in range(idx.shape[0]):
+            window[j, 0] = pts[idx[j], 0]
+            window[j, 1] = pts[idx[j], 1]
+        y = min(y, leg_heading_cost(window, False, work[5]))
+    return y
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -385,7 +412,8 @@ class SurrogateModel:
         width = max(w.shape[0] for w in self.weights)
         return (np.zeros(self.window_size + 1, dtype=np.int64),
                 np.zeros(feature_count(self.features, self.window_size), np.float32),
-                np.zeros(width, np.float32), np.zeros(width, np.float32))
+                np.zeros(width, np.float32), np.zeros(width, np.float32),
+                np.zeros((self.window_size + 1, 2)), np.zeros((self.window_size + 1, 3)))
 
     def predict(self, windows_xy) -> np.ndarray:
         """
