@@ -97,8 +97,8 @@ def test_nearly_straight_runs_far_below_the_radius_close_the_gap(seed):
     assert sum(legs) == pytest.approx(solution.cost, rel=1e-9)
 
 
-@pytest.mark.parametrize('n, closed, scale, seed', [(4, False, 0.05, 0), (5, True, 1.0, 1),
-                                                     (6, False, 3.0, 2), (5, True, 0.01, 3)])
+@pytest.mark.parametrize('n, closed, scale, seed', [
+    (4, False, 0.05, 0), (5, True, 1.0, 1), (6, False, 3.0, 2), (5, True, 0.01, 3)])
 def test_leg_heading_cost_is_the_best_tour_over_leg_headings(n, closed, scale, seed):
     """The dynamic programme equals brute force over every choice of the 3 leg headings."""
     points = np.random.default_rng(seed).normal(size=(n, 2)) * scale
