@@ -53,7 +53,13 @@ def _mod2pi(x):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _wrap_pi(x):
     """Return the angle ``x`` wrapped to [-pi, pi) (the ROS yaw convention)."""
-    return x - TWO_PI * np.floor((x + math.pi) / TWO_PI)
+    if -math.pi <= x < math.pi:
+        return x
+    y = x - TWO_PI * np.floor((x + math.pi) / TWO_PI)
+    # Rounding can land an ulp outside the range: that is -pi.
+    if y < -math.pi or y >= math.pi:
+        return -math.pi
+    return y
 
 
 # Polynomial kernels for atan2 and sin/cos, accurate to a few ulp: libm's calls cost
