@@ -84,6 +84,21 @@ def test_edge_cases_match_ompl(start, end, turning_radius):
     assert dubins_lengths([start], [end], turning_radius)[0] == pytest.approx(ours, abs=1e-12)
 
 
+@pytest.mark.parametrize('chord', [1e-12, 5.96e-8, 1e-6])
+@pytest.mark.parametrize('angle', [0.0, 1.0, math.pi, 9.0, -2.5])
+def test_tiny_aligned_chords_cost_their_length(chord, angle):
+    """Heading along a chord far below the radius: the straight chord (never shorter)."""
+    # Away from the origin a 1e-12 chord's direction is lost to rounding (ulp(3) / 1e-12).
+    x, y = (0.0, 0.0) if chord < 1e-9 else (3.0, -1.0)
+    start = (x, y, angle)
+    end = (x + chord * math.cos(angle), y + chord * math.sin(angle), angle)
+    for r in (1.0, 3.0):
+        assert dubins_length(start, end, r) == pytest.approx(chord, rel=1e-6)
+        assert dubins_maneuver(start, end, r).length == pytest.approx(chord, rel=1e-6)
+        batch = dubins_lengths(np.array([start]), np.array([end]), r)
+        assert batch[0] == pytest.approx(chord, rel=1e-6)
+
+
 def test_tiny_heading_change_is_a_loop():
     """Turning by 1e-7 on the spot needs a full loop (OMPL rounds it to 0 below 5e-7)."""
     assert dubins_length((0, 0, 0), (0, 0, 1e-7), 2.0) == pytest.approx(4 * math.pi, abs=1e-5)

@@ -149,32 +149,35 @@ def _shortest_word_length(alpha, beta, d):
     sb, cb = _sincos(beta)
     cab = ca * cb + sa * sb
     dd = d * d
+    # The squared straight segments add dd last to a difference that cancels exactly for
+    # aligned headings, so chords below 1e-8 radii keep their length (2 + dd rounds it off).
     th_lsl = _atan2(cb - ca, d + sa - sb)
     th_rsr = _atan2(ca - cb, d - sa + sb)
-    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
+    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sa - sb)
     lsl = _mod2pi(th_lsl - alpha) + math.sqrt(max(p2, 0.0)) + _mod2pi(beta - th_lsl)
     best = lsl if p2 >= 0.0 else np.inf
-    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
+    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sb - sa)
     rsr = _mod2pi(alpha - th_rsr) + math.sqrt(max(p2, 0.0)) + _mod2pi(th_rsr - beta)
     best = rsr if (p2 >= 0.0 and rsr < best) else best
-    p2 = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
+    p2 = dd + (2.0 * cab - 2.0) + 2.0 * d * (sa + sb)
     p = math.sqrt(max(p2, 0.0))
     th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, p)
     lsr = _mod2pi(th - alpha) + p + _mod2pi(th - beta)
     best = lsr if (p2 >= 0.0 and lsr < best) else best
-    p2 = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
+    p2 = dd + (2.0 * cab - 2.0) - 2.0 * d * (sa + sb)
     p = math.sqrt(max(p2, 0.0))
     th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, p)
     rsl = _mod2pi(alpha - th) + p + _mod2pi(beta - th)
     best = rsl if (p2 >= 0.0 and rsl < best) else best
-    # CCC words (valid for d < 4 only); the middle arc is 2*pi - acos(c), longer than pi.
+    # CCC words (valid for d < 4 only); the middle arc is 2*pi - acos(c), in [pi, 2*pi]:
+    # wrapping it would turn the full loop of c = 1 into a zero-length word.
     c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-    p = _mod2pi(TWO_PI - _acos(c))
+    p = TWO_PI - _acos(c)
     t = _mod2pi(alpha - th_rsr + 0.5 * p)
     rlr = t + p + _mod2pi(alpha - beta - t + p)
     best = rlr if (abs(c) <= 1.0 and rlr < best) else best
     c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-    p = _mod2pi(TWO_PI - _acos(c))
+    p = TWO_PI - _acos(c)
     t = _mod2pi(-alpha + th_lsl + 0.5 * p)
     lrl = t + p + _mod2pi(beta - alpha - t + p)
     return lrl if (abs(c) <= 1.0 and lrl < best) else best
@@ -234,7 +237,7 @@ def _normalized_words(alpha, beta, d):
     th_lsl = _atan2(cb - ca, d + sa - sb)
     th_rsr = _atan2(ca - cb, d - sa + sb)
     # LSL
-    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
+    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sa - sb)
     if p2 >= 0.0:
         t = _mod2pi(th_lsl - alpha)
         p = math.sqrt(p2)
@@ -242,7 +245,7 @@ def _normalized_words(alpha, beta, d):
         if t + p + q < best:
             best, word, bt, bp, bq = t + p + q, 0, t, p, q
     # RSR
-    p2 = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
+    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sb - sa)
     if p2 >= 0.0:
         t = _mod2pi(alpha - th_rsr)
         p = math.sqrt(p2)
@@ -250,7 +253,7 @@ def _normalized_words(alpha, beta, d):
         if t + p + q < best:
             best, word, bt, bp, bq = t + p + q, 3, t, p, q
     # LSR
-    p2 = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
+    p2 = dd + (2.0 * cab - 2.0) + 2.0 * d * (sa + sb)
     if p2 >= 0.0 and p2 < best * best:
         p = math.sqrt(p2)
         th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, p)
@@ -259,7 +262,7 @@ def _normalized_words(alpha, beta, d):
         if t + p + q < best:
             best, word, bt, bp, bq = t + p + q, 1, t, p, q
     # RSL
-    p2 = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
+    p2 = dd + (2.0 * cab - 2.0) - 2.0 * d * (sa + sb)
     if p2 >= 0.0 and p2 < best * best:
         p = math.sqrt(p2)
         th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, p)
@@ -272,7 +275,7 @@ def _normalized_words(alpha, beta, d):
         # RLR
         c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
         if abs(c) <= 1.0:
-            p = _mod2pi(TWO_PI - math.acos(c))
+            p = TWO_PI - math.acos(c)
             if p < best:
                 t = _mod2pi(alpha - th_rsr + 0.5 * p)
                 q = _mod2pi(alpha - beta - t + p)
@@ -281,7 +284,7 @@ def _normalized_words(alpha, beta, d):
         # LRL
         c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
         if abs(c) <= 1.0:
-            p = _mod2pi(TWO_PI - math.acos(c))
+            p = TWO_PI - math.acos(c)
             if p < best:
                 t = _mod2pi(-alpha + th_lsl + 0.5 * p)
                 q = _mod2pi(beta - alpha - t + p)
