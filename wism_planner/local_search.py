@@ -101,9 +101,11 @@ def _two_opt_delta(pts, tour, i, j, w, model, cache, work, old, new):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _improve(pts, tour, pos, neighbours, active, cursor, max_steps, w, model, cache, work,
-             old, new):
+             old, new, moves):
     """
     Apply improving 2-opt moves from active targets; True once none is active.
+
+    ``moves[0]`` counts the moves made.
 
     For target a at position i and a neighbour c at position j, two moves make c
     adjacent to a: reversing i+1..j (c follows a) and j..i-1 (c precedes a).
@@ -124,6 +126,7 @@ def _improve(pts, tour, pos, neighbours, active, cursor, max_steps, w, model, ca
                                        new)
                 if delta < -_MIN_GAIN:
                     reverse_stretch(tour, pos, (first + 1) % n, last)
+                    moves[0] += 1
                     # Every target whose windows changed may have an improving move now:
                     # those within w positions of the two new adjacencies.
                     for boundary in (first, last):
@@ -160,9 +163,17 @@ def surrogate_two_opt(estimator: TourEstimator, sequence,
     cursor = np.zeros(1, dtype=np.int64)
     old = np.empty(4 * w + 2, dtype=np.int64)
     new = np.empty(4 * w + 2, dtype=np.int64)
+    moves = np.zeros(1, dtype=np.int64)
+    swept_at = 0
     deadline = deadline or Deadline()
     while not deadline.expired():
         if _improve(pts, tour, pos, neighbours, active, cursor, _CHUNK_STEPS, w, model, cache,
-                    work, old, new):
-            break
+                    work, old, new, moves):
+            # Deactivated targets only come back when windows near them change, but a
+            # move also changes with its neighbour's windows: sweep all until one
+            # whole sweep makes no move.
+            if moves[0] == swept_at:
+                break
+            swept_at = moves[0]
+            active[:] = True
     return start_at_zero(tour)
