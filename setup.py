@@ -9,6 +9,8 @@ package_name = 'wism_planner'
 # install (colcon) takes them from the distribution instead (package.xml).
 _WHEELS = "; platform_system == 'Linux' and python_version >= '3.11' and python_version < '3.13'"
 ROS = ['ros-jazzy-rclpy[fastrtps]~=7.1' + _WHEELS, 'ros-jazzy-common-interfaces~=5.3' + _WHEELS]
+# Ray with its client ('ray://' addresses) for work that outgrows one machine.
+RAY = ['ray[client]~=2.60.0']
 
 setup(
     name=package_name,
@@ -31,7 +33,7 @@ setup(
                       'matplotlib>=3.5'],
     extras_require={
         'ros': ROS,
-        'test': ROS + [
+        'test': ROS + RAY + [
             'pytest>=7', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6', 'rosbags>=0.10.8', 'pyyaml',
             # The linters `colcon test` runs, with the flake8 plugins ament's configuration uses.
             'ament-lint-flake8', 'ament-lint-pep257', 'flake8-quotes', 'flake8-import-order',
@@ -39,6 +41,8 @@ setup(
         ],
         # Fitting the surrogate (wism-train fit); planning never needs it.
         'train': ['torch>=2.1'],
+        # Labelling and benchmark sweeps on a Ray cluster (--ray); planning never needs it.
+        'ray': RAY,
     },
     zip_safe=False,
     entry_points={

@@ -20,8 +20,9 @@ Instances are uniform in a square of side sqrt(n / d) (seeds 1..instances); the
 baseline is the Euclidean TSP sequence (LKH) with IRIS headings (k_max 1024).  Every
 (method, time limit, run) is one ``plan_tour`` call with the run number as its seed;
 deterministic methods (baseline, aa, sa) run once per instance.  Independent runs go
-to ``--workers`` processes.  Writes ``runs.csv`` (one row per run), ``summary.csv``
-and, per setup, ``cr_n{n}_d{d}.png`` (C_r against time, quartile boxes) and
+to ``--workers`` processes, or with ``--ray ADDRESS`` to a Ray cluster, one CPU per run
+(``pip install -e '.[ray]'`` on every node).  Writes ``runs.csv`` (one row per run),
+``summary.csv`` and, per setup, ``cr_n{n}_d{d}.png`` (C_r against time, quartile boxes) and
 ``tour_n{n}_d{d}_{method}.png`` (example tours); prints the summary and the fitness
 evaluation rates of WiSM-EA, WIRIS-EA and IRIS-EA at n = 100.
 
@@ -30,17 +31,16 @@ A short subset: `python benchmarks/paper.py --n 100 --density 1 --instances 3 --
 """
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
 import csv
-import multiprocessing
 import os
 from pathlib import Path
 import time
 
 import numpy as np
 
+from wism_planner.cluster import check_ray_address, import_ray, run_tasks
 from wism_planner.instances import random_instance
-from wism_planner.solver import plan_tour
+from wism_planner.solver import plan_tour, warm_up
 
 DETERMINISTIC = ('baseline', 'aa', 'sa')
 FIELDS = ('n', 'density', 'instance', 'run', 'method', 'time_limit', 'time', 'cost', 'c_r',
@@ -54,10 +54,17 @@ def method_call(name):
     return name, {}
 
 
+# Methods whose kernels this process has loaded (or compiled).
+_WARM = set()
+
+
 def run_one(task):
     n, density, instance, run, name, limit, paper_timing = task
     points = random_instance(n, density, instance)
     method, options = method_call(name)
+    if method not in _WARM:
+        warm_up(method)
+        _WARM.add(method)
     if method.endswith('-ea') and paper_timing:
         options['paper_timing'] = True
     seed = None if method in DETERMINISTIC else 1000 * instance + run
@@ -67,11 +74,6 @@ def run_one(task):
             'estimate': tour.estimate, 'evaluations': tour.evaluations,
             'generations': tour.generations, 'lower_bound': tour.lower_bound,
             'sequence': tour.sequence, 'headings': tour.headings}
-
-
-def warm_up():
-    """Load (or compile) the kernels once per worker process."""
-    plan_tour(random_instance(12, 1.0, 0), time_limit=0.5, seed=0)
 
 
 def summarise(rows):
@@ -164,11 +166,20 @@ def main():
     parser.add_argument('--time-limits', type=float, nargs='+', default=[1, 10, 60, 600])
     parser.add_argument('--paper-timing', action='store_true',
                         help='EA for the whole limit, then the final IRIS to completion')
-    parser.add_argument('--workers', type=int, default=os.cpu_count() or 1)
+    parser.add_argument('--workers', type=int, default=os.cpu_count() or 1,
+                        help='local worker processes (with --ray local: its CPUs)')
+    parser.add_argument('--ray', metavar='ADDRESS', default=None,
+                        help="run on Ray: 'local', 'auto' or 'ray://HOST:PORT'")
     parser.add_argument('--out', default='bench-out', help='output folder')
     parser.add_argument('--rates-seconds', type=float, default=5.0,
                         help='EA seconds per method for the evaluation rates (0: skip)')
     args = parser.parse_args()
+    if args.ray is not None:
+        try:
+            check_ray_address(args.ray)
+            import_ray()
+        except (ValueError, ImportError) as error:
+            parser.error(str(error))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     tasks = []
@@ -187,15 +198,23 @@ def main():
                         for run in range(args.runs):
                             tasks.append((n, density, instance, run, name, limit,
                                           args.paper_timing))
-    print(f'{len(tasks)} runs on {args.workers} workers', flush=True)
+    where = f'Ray ({args.ray})' if args.ray else f'{args.workers} workers'
+    print(f'{len(tasks)} runs on {where}', flush=True)
     t0 = time.perf_counter()
-    rows = []
-    context = multiprocessing.get_context('spawn')
-    with ProcessPoolExecutor(args.workers, mp_context=context, initializer=warm_up) as pool:
-        for k, row in enumerate(pool.map(run_one, tasks), 1):
-            rows.append(row)
-            if k % max(1, len(tasks) // 20) == 0:
-                print(f'  {k}/{len(tasks)} runs, {time.perf_counter() - t0:.0f} s', flush=True)
+    rows = [None] * len(tasks)
+    failed = []
+    for k, (position, outcome) in enumerate(run_tasks(run_one, [(task,) for task in tasks],
+                                                      ray_address=args.ray,
+                                                      workers=args.workers), 1):
+        if isinstance(outcome, BaseException):
+            failed.append(f'  {tasks[position]}: {type(outcome).__name__}: {outcome}')
+        else:
+            rows[position] = outcome
+        if k % max(1, len(tasks) // 20) == 0:
+            print(f'  {k}/{len(tasks)} runs, {time.perf_counter() - t0:.0f} s', flush=True)
+    if failed:
+        raise SystemExit('runs failed (n, d, instance, run, method, limit, paper timing):\n' +
+                         '\n'.join(failed))
     baseline = {(r['n'], r['density'], r['instance']): r['cost'] for r in rows
                 if r['method'] == 'baseline'}
     for r in rows:

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 
-"""What several test modules share: rclpy (mandatory where CI says so), a domain, children."""
+"""What test modules share: rclpy and Ray (mandatory where CI says so), a domain, children."""
 
 import importlib
 import os
@@ -34,22 +34,40 @@ def import_rclpy():
     return pytest.importorskip('rclpy', reason='rclpy is not installed: pip install -e .[ros]')
 
 
+def import_ray():
+    """
+    Return the ray module, as :func:`import_rclpy` does rclpy.
+
+    ``WISM_REQUIRE_RAY`` (set by CI) turns the skip without it into a failure.
+    """
+    if os.environ.get('WISM_REQUIRE_RAY', '0') not in ('', '0'):
+        return importlib.import_module('ray')
+    return pytest.importorskip('ray', reason="Ray is not installed: pip install -e '.[ray]'")
+
+
 def private_domain_id() -> int:
     """Return a ROS domain id of this process's own (1..100), away from the default 0."""
     return 1 + os.getpid() % 100
 
 
 def child_processes() -> list:
-    """Return the pids of this process's children (Linux /proc)."""
+    """
+    Return the pids of this process's children (Linux /proc).
+
+    Leaves out multiprocessing's resource tracker: the first spawned pool of a process
+    (a labelling or benchmark test) starts it, and it lives as long as the process.
+    """
     me = os.getpid()
     children = []
     for entry in os.listdir('/proc'):
         if entry.isdigit():
             try:
                 stat = (Path('/proc') / entry / 'stat').read_text()
+                command = (Path('/proc') / entry / 'cmdline').read_bytes()
             except OSError:
                 continue
             # The command name (in parentheses) may hold spaces; the parent pid follows it.
-            if int(stat.rsplit(')', 1)[1].split()[1]) == me:
+            if int(stat.rsplit(')', 1)[1].split()[1]) == me and \
+                    b'multiprocessing.resource_tracker' not in command:
                 children.append(int(entry))
     return children

@@ -14,15 +14,17 @@
 
 
 import json
+import sys
 
 import numpy as np
 import pytest
 
+from support import import_ray
 from wism_planner.cli import train_main
 from wism_planner.dtp import solve_dtp
 from wism_planner.surrogate import load_model, TourEstimator
-from wism_planner.training import (generate_dataset, label_windows, load_dataset,
-                                   sample_windows)
+from wism_planner.training import (ChunkFailure, generate_dataset, label_windows,
+                                   load_dataset, sample_windows)
 
 
 def test_sampled_windows_follow_the_requested_distribution():
@@ -66,6 +68,76 @@ def test_generation_is_chunked_reproducible_and_resumes(tmp_path):
         generate_dataset(tmp_path / 'a', **dict(options, seed=8))
     with pytest.raises(ValueError):
         generate_dataset(tmp_path / 'b', **dict(options, samples=0))
+
+
+RAY_OPTIONS = {'samples': 50, 'chunk_size': 20, 'seed': 11, 'workers': 2, 'k_max': 64,
+               'progress': False}
+
+
+def assert_same_data(folder, other):
+    a, b = load_dataset(folder), load_dataset(other)
+    for key in ('points', 'cost', 'lower_bound'):
+        np.testing.assert_array_equal(a[key], b[key])
+
+
+@pytest.mark.ray
+def test_ray_labels_the_same_data_as_local_processes(tmp_path):
+    """Chunk i comes from the seed (seed, i) wherever it runs: the arrays are identical."""
+    import_ray()
+    generate_dataset(tmp_path / 'local', **RAY_OPTIONS)
+    assert train_main(['dataset', str(tmp_path / 'ray'), '--samples', '50', '--chunk-size',
+                       '20', '--seed', '11', '--workers', '2', '--k-max', '64', '--quiet',
+                       '--ray', 'local']) == 0
+    assert_same_data(tmp_path / 'local', tmp_path / 'ray')
+
+
+@pytest.mark.ray
+def test_a_ray_task_that_fails_once_is_retried(tmp_path, monkeypatch):
+    """Chunk 1 fails on its first try (leaving a mark): the data is complete and the same."""
+    import_ray()
+    marks = tmp_path / 'marks'
+    marks.mkdir()
+    monkeypatch.setenv('WISM_TEST_FAILING_CHUNKS', '1')
+    monkeypatch.setenv('WISM_TEST_FAIL_MARKS', str(marks))
+    generate_dataset(tmp_path / 'ray', ray_address='local', **RAY_OPTIONS)
+    assert (marks / 'chunk-1').exists()
+    monkeypatch.delenv('WISM_TEST_FAILING_CHUNKS')
+    generate_dataset(tmp_path / 'local', **RAY_OPTIONS)
+    assert_same_data(tmp_path / 'local', tmp_path / 'ray')
+
+
+@pytest.mark.ray
+def test_a_chunk_that_keeps_failing_is_named_and_the_rest_kept(tmp_path, monkeypatch):
+    """Ray gives up on chunk 2 after its retries; chunks 0, 1 are written; a rerun resumes."""
+    import_ray()
+    monkeypatch.setenv('WISM_TEST_FAILING_CHUNKS', '2')
+    with pytest.raises(ChunkFailure, match=r'1 of 3 chunks failed \(indices 2\)'):
+        generate_dataset(tmp_path / 'ray', ray_address='local', **RAY_OPTIONS)
+    assert sorted(p.name for p in (tmp_path / 'ray').glob('chunk-*')) == [
+        'chunk-00000.npz', 'chunk-00001.npz']
+    monkeypatch.delenv('WISM_TEST_FAILING_CHUNKS')
+    generate_dataset(tmp_path / 'ray', ray_address='local', **RAY_OPTIONS)
+    generate_dataset(tmp_path / 'local', **RAY_OPTIONS)
+    assert_same_data(tmp_path / 'local', tmp_path / 'ray')
+
+
+def test_a_failing_local_chunk_is_named_too(tmp_path, monkeypatch, capsys):
+    """Without Ray, a chunk that raises is reported (exit 1) and the others written."""
+    monkeypatch.setenv('WISM_TEST_FAILING_CHUNKS', '0')
+    assert train_main(['dataset', str(tmp_path / 'd'), '--samples', '50', '--chunk-size',
+                       '20', '--workers', '2', '--k-max', '64', '--quiet']) == 1
+    assert 'indices 0' in capsys.readouterr().err
+    assert len(list((tmp_path / 'd').glob('chunk-*'))) == 2
+
+
+def test_ray_address_without_ray_installed_says_how_to_install(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, 'ray', None)
+    assert train_main(['dataset', str(tmp_path / 'd'), '--samples', '5', '--ray',
+                       'local']) == 2
+    assert "pip install -e '.[ray]'" in capsys.readouterr().err
+    assert train_main(['dataset', str(tmp_path / 'd'), '--samples', '5', '--ray',
+                       'cluster']) == 2
+    assert 'ray://host:port' in capsys.readouterr().err
 
 
 def test_tiny_dataset_and_fit_end_to_end(tmp_path):

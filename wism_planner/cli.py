@@ -297,7 +297,13 @@ def train_parser() -> argparse.ArgumentParser:
     data.add_argument('--chunk-size', type=int, default=2000,
                       help='windows per chunk file (default 2000)')
     data.add_argument('--workers', type=int, default=None,
-                      help='worker processes (default: one per core)')
+                      help='worker processes (default: one per core); with --ray local, '
+                           'the CPUs of the local Ray instance')
+    data.add_argument('--ray', metavar='ADDRESS', default=None,
+                      help="label on Ray (pip install -e '.[ray]'): 'local' starts Ray on "
+                           "this machine, 'auto' joins the cluster this machine is part of, "
+                           "'ray://HOST:PORT' connects as a Ray Client; the same data as "
+                           'without')
     data.add_argument('--k-max', type=int, default=1024, help='IRIS k_max (default 1024)')
     data.add_argument('--gap-tolerance', type=float, default=1e-2,
                       help='IRIS gap tolerance (default 0.01)')
@@ -328,7 +334,8 @@ def train_parser() -> argparse.ArgumentParser:
 
 def train_main(argv=None) -> int:
     """Entry point of ``wism-train``; returns the exit code (2 on bad input)."""
-    from .training import fit_model, generate_dataset, load_dataset, write_model_card
+    from .training import (ChunkFailure, fit_model, generate_dataset, load_dataset,
+                           write_model_card)
 
     args = train_parser().parse_args(argv)
     try:
@@ -337,7 +344,8 @@ def train_main(argv=None) -> int:
                                     distribution=args.distribution,
                                     window_size=args.window_size, chunk_size=args.chunk_size,
                                     workers=args.workers, k_max=args.k_max,
-                                    gap_tolerance=args.gap_tolerance, progress=not args.quiet)
+                                    gap_tolerance=args.gap_tolerance, progress=not args.quiet,
+                                    ray_address=args.ray)
             if not args.quiet:
                 print(f'{meta["samples"]} windows in {args.folder} '
                       f'({meta["generation_seconds"]:.0f} s of worker time)')
@@ -353,6 +361,9 @@ def train_main(argv=None) -> int:
     except (ValueError, ImportError, OSError) as error:
         print(f'wism-train: error: {error}', file=sys.stderr)
         return 2
+    except ChunkFailure as error:
+        print(f'wism-train: {error}', file=sys.stderr)
+        return 1
     val = report['validation']
     if not args.quiet:
         print(f'{args.model}: validation MSE {val["mse_standardized_target"]:.3e} '

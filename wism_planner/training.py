@@ -24,11 +24,9 @@ where it stopped and gives the same samples as an uninterrupted one.  Fitting ne
 PyTorch; nothing else in the package does.
 """
 
-from concurrent.futures import ProcessPoolExecutor
 import dataclasses
 import json
 import math
-import multiprocessing
 import os
 from pathlib import Path
 import sys
@@ -36,6 +34,7 @@ import time
 
 import numpy as np
 
+from .cluster import check_ray_address, import_ray, run_tasks
 from .dtp import solve_dtp
 from .progress import ProgressBar
 from .surrogate import FEATURE_SETS, SurrogateModel, TARGETS, window_features
@@ -81,19 +80,46 @@ def _chunk_path(folder, index):
     return Path(folder) / f'chunk-{index:05d}.npz'
 
 
-def _make_chunk(folder, index, count, settings):
-    """Generate and write one chunk; returns (index, count, seconds)."""
+def _label_chunk(index, count, settings):
+    """Draw and label chunk ``index``; return (points, cost, lower bound, seconds)."""
     t0 = time.perf_counter()
+    _injected_failure(index)
     rng = np.random.default_rng([settings['seed'], index])
     points = sample_windows(rng, count, settings['distribution'], settings['window_size'])
     cost, lower_bound = label_windows(points, settings['k_max'], settings['gap_tolerance'])
-    elapsed = time.perf_counter() - t0
+    return points, cost, lower_bound, time.perf_counter() - t0
+
+
+def _injected_failure(index):
+    """
+    Fail chunk ``index`` as the tests ask, through environment variables.
+
+    ``WISM_TEST_FAILING_CHUNKS`` lists chunk indices (comma-separated) that raise; with
+    ``WISM_TEST_FAIL_MARKS`` naming a folder, each fails only on its first try (the try
+    leaves a mark there), which is how tests see a retried task.
+    """
+    failing = os.environ.get('WISM_TEST_FAILING_CHUNKS')
+    if not failing or str(index) not in failing.split(','):
+        return
+    marks = os.environ.get('WISM_TEST_FAIL_MARKS')
+    if marks:
+        mark = Path(marks) / f'chunk-{index}'
+        if mark.exists():
+            return
+        mark.touch()
+    raise RuntimeError(f'injected failure of chunk {index}')
+
+
+def _write_chunk(folder, index, points, cost, lower_bound, seconds):
     path = _chunk_path(folder, index)
     partial = path.with_suffix('.partial.npz')
     np.savez(partial, points=points, cost=cost, lower_bound=lower_bound,
-             seconds=np.float64(elapsed))
+             seconds=np.float64(seconds))
     os.replace(partial, path)
-    return index, count, elapsed
+
+
+class ChunkFailure(RuntimeError):
+    """Chunks that could not be labelled; the others are on disk (rerun to resume)."""
 
 
 def _check_positive_int(value, name):
@@ -105,15 +131,21 @@ def _check_positive_int(value, name):
 def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str = 'normal',
                      window_size: int = 3, chunk_size: int = 2000, workers: int | None = None,
                      k_max: int = 1024, gap_tolerance: float = 1e-2,
-                     progress: bool = True) -> dict:
+                     progress: bool = True, ray_address: str | None = None) -> dict:
     """
     Write ``samples`` labelled windows to ``folder`` (created), resuming an earlier run.
 
     Chunk i is drawn from the seed (``seed``, i), so the samples do not depend on the
-    number of workers or on interruptions.  Returns the dataset's metadata.
+    number of workers, on Ray or on interruptions; chunks already in ``folder`` are
+    kept.  Chunks are labelled by ``workers`` local processes or, with ``ray_address``
+    (``'local'``, ``'auto'`` or ``'ray://host:port'``), as Ray tasks (retried twice on
+    failure); either way this process writes them as they arrive.  Returns the
+    dataset's metadata.
 
     :raises ValueError: on invalid arguments, or if ``folder`` holds a dataset made
         with other settings.
+    :raises ImportError: if ``ray_address`` is given and Ray is not installed.
+    :raises ChunkFailure: if chunks failed (their indices; the rest are written).
     """
     settings = {
         'samples': _check_positive_int(samples, 'samples'),
@@ -129,6 +161,9 @@ def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str =
     if not (math.isfinite(settings['gap_tolerance']) and settings['gap_tolerance'] >= 0):
         raise ValueError(f'gap_tolerance must be a finite number >= 0; got {gap_tolerance!r}')
     workers = os.cpu_count() or 1 if workers is None else _check_positive_int(workers, 'workers')
+    if ray_address is not None:
+        check_ray_address(ray_address)
+        import_ray()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / _META_FILE
@@ -149,17 +184,25 @@ def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str =
     todo = [i for i in range(n_chunks) if not _chunk_path(folder, i).exists()]
     bar = ProgressBar(settings['samples'], 'labelling windows', 'samples', enabled=progress)
     bar.start_at(sum(sizes[i] for i in range(n_chunks) if i not in set(todo)))
-    if todo:
-        context = multiprocessing.get_context('spawn')
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(_make_chunk, str(folder), i, sizes[i], settings)
-                       for i in todo]
-            for future in futures:
-                _, count, seconds = future.result()
-                meta['generation_seconds'] += seconds
-                meta_path.write_text(json.dumps(meta, indent=1), encoding='utf-8')
-                bar.update(count)
+    failed = {}
+    tasks = [(i, sizes[i], settings) for i in todo]
+    for position, outcome in run_tasks(_label_chunk, tasks, ray_address=ray_address,
+                                       workers=workers):
+        index = todo[position]
+        if isinstance(outcome, BaseException):
+            failed[index] = outcome
+            continue
+        _write_chunk(folder, index, *outcome)
+        meta['generation_seconds'] += outcome[-1]
+        meta_path.write_text(json.dumps(meta, indent=1), encoding='utf-8')
+        bar.update(sizes[index])
     bar.close()
+    if failed:
+        first = min(failed)
+        raise ChunkFailure(f'{len(failed)} of {n_chunks} chunks failed (indices '
+                           f'{", ".join(map(str, sorted(failed)))}); the others are in '
+                           f'{folder}, run again to resume.  Chunk {first}: '
+                           f'{type(failed[first]).__name__}: {failed[first]}')
     return meta
 
 
