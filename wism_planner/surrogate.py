@@ -54,14 +54,13 @@ MODEL_FORMAT = 'wism-mlp-1'
 DEFAULT_MODEL = Path(__file__).resolve().parent / 'models' / 'wism-w3.npz'
 # Leg lengths l (turning radii) enter the 'invariant' features as l / (l + _SQUASH).
 _SQUASH = 2.0
-# Windows with a leg shorter than _SHORT_LEG (turning radii) whose predicted cost exceeds
-# their polyline by over _LOOP_RESIDUAL are also costed by a feasible path on leg
-# headings (dtp.leg_heading_cost): the model, trained on few such windows and on IRIS
-# labels that missed the straight path of near-straight runs, takes those for loops.
-# Measured (8 seeds, 1 s): clusters at 0.01 rho -6 %, n = 100 d = 10 -2 %, d = 100 +2 %;
-# without the residual gate d = 10 came out 2 % worse.
-_SHORT_LEG = 1.0
-_LOOP_RESIDUAL = 1.0
+# Windows whose legs are all shorter than this (turning radii), below the training
+# data's scales, are also costed by a feasible path on leg headings
+# (dtp.leg_heading_cost): the model takes near-straight runs of such legs for loops
+# (6.66 for four collinear points 0.003 apart, cost 0.009).  Measured at 1 s: the paper's
+# n = 100, d = 1 unchanged (0.499); capping every window with a leg under 1 whose
+# prediction exceeds its polyline by 1 gave 0.514 there (clusters at 0.01: -6 %).
+_SMALL_WINDOW = 0.1
 # Fibonacci hashing constant (2^64 / golden ratio) for the window-cost table.
 _HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
 
@@ -175,13 +174,13 @@ def _mlp(x, weights, biases, h0, h1):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _shortest_leg(pts, idx):
-    shortest = np.inf
+def _longest_leg(pts, idx):
+    longest = 0.0
     for j in range(idx.shape[0] - 1):
         dx = pts[idx[j + 1], 0] - pts[idx[j], 0]
         dy = pts[idx[j + 1], 1] - pts[idx[j], 1]
-        shortest = min(shortest, math.sqrt(dx * dx + dy * dy))
-    return shortest
+        longest = max(longest, math.sqrt(dx * dx + dy * dy))
+    return longest
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -198,7 +197,7 @@ def _predict_window(pts, idx, model, work):
         y = polyline + max(y, 0.0)
     else:
         y = max(y, polyline)
-    if y - polyline > _LOOP_RESIDUAL and _shortest_leg(pts, idx) < _SHORT_LEG:
+    if _longest_leg(pts, idx) < _SMALL_WINDOW:
         # The open-DTP cost is at most that of any feasible path.
         window = work[4]
         for j in range(idx.shape[0]):
