@@ -199,11 +199,12 @@ def _predict_window(pts, idx, model, work):
         y = max(y, polyline)
     if _longest_leg(pts, idx) < _SMALL_WINDOW:
         # The open-DTP cost is at most that of any feasible path.
-        window = work[4]
+        # Rare (and allocating): a wider work tuple would slow every call that passes it.
+        window = np.empty((idx.shape[0], 2))
         for j in range(idx.shape[0]):
             window[j, 0] = pts[idx[j], 0]
             window[j, 1] = pts[idx[j], 1]
-        y = min(y, leg_heading_cost(window, False, work[5]))
+        y = min(y, leg_heading_cost(window, False, np.empty((idx.shape[0], 3))))
     return y
 
 
@@ -411,8 +412,7 @@ class SurrogateModel:
         width = max(w.shape[0] for w in self.weights)
         return (np.zeros(self.window_size + 1, dtype=np.int64),
                 np.zeros(feature_count(self.features, self.window_size), np.float32),
-                np.zeros(width, np.float32), np.zeros(width, np.float32),
-                np.zeros((self.window_size + 1, 2)), np.zeros((self.window_size + 1, 3)))
+                np.zeros(width, np.float32), np.zeros(width, np.float32))
 
     def predict(self, windows_xy) -> np.ndarray:
         """
