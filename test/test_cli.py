@@ -16,6 +16,8 @@
 import itertools
 import json
 import math
+import os
+import signal
 import subprocess
 import sys
 import threading
@@ -24,7 +26,7 @@ import time
 import numpy as np
 import pytest
 
-from wism_planner.cli import dtp_main, plan_main
+from wism_planner.cli import _write_atomically, dtp_main, plan_main
 from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance, read_targets, TargetFileError
@@ -49,12 +51,23 @@ def test_read_targets_formats(tmp_path, text):
     np.testing.assert_array_equal(points, [[0, 0], [3, 1.5], [-2, 4]])
 
 
+@pytest.mark.parametrize('text', ['0 0\n3 1.5\n-2 4\n', 'x;y\n0;0\n3;1.5\n-2;4\n'])
+def test_a_byte_order_mark_loses_no_target(tmp_path, text):
+    """Spreadsheets start UTF-8 files with a BOM: the first row still reads."""
+    path = tmp_path / 'bom.csv'
+    path.write_bytes(b'\xef\xbb\xbf' + text.encode('utf-8'))
+    np.testing.assert_array_equal(read_targets(path), [[0, 0], [3, 1.5], [-2, 4]])
+
+
 @pytest.mark.parametrize('text, message', [
     ('0 0\n1 x\n', ':2: not a number'),
     ('0 0\n1 2 3 4\n', ':2: expected'),
     ('0 0\n1 2 3\n', ':2: 3 values'),
     ('0 0\n1 nan\n', ':2: coordinates must be finite'),
     ('# nothing\n', 'no targets'),
+    # A typo in the first row is not a header: it would drop a target silently.
+    ('0x10 0\n1 2\n', ':1: not a number'),
+    ('x 0\n1 2\n', ':1: not a number'),
 ])
 def test_read_targets_errors_name_the_line(tmp_path, text, message):
     """Malformed files raise TargetFileError naming the line."""
@@ -156,6 +169,7 @@ def test_cli_random_instance_in_file_order(capsys):
     (['--targets', '/nonexistent/targets.txt'], 'cannot read'),
     (['--random', '0'], 'n must be a positive integer'),
     (['--random', '5', '--turning-radius', '-1'], 'turning_radius'),
+    (['--random', '1099511627776'], 'not enough memory'),
 ])
 def test_cli_bad_input_exits_2_without_traceback(args, message):
     """Bad files and arguments print the reason and exit with code 2, never a traceback."""
@@ -217,6 +231,8 @@ def test_plan_writes_json_csv_and_picture(tmp_path, capsys):
     (['--random', '10', '--time-limit', '0'], 'time_limit'),
     (['--random', '10', '--method', 'sa', '--samples', '0'], 'samples'),
     (['--random', '10', '--model', '/nonexistent/model.npz'], 'does not exist'),
+    (['--random', '1099511627776'], 'not enough memory'),
+    (['--random', '10', '--max-path-poses', '1'], '--max-path-poses'),
 ])
 def test_plan_bad_input_exits_2_without_traceback(args, message):
     """wism-plan reports bad files and arguments with exit code 2, never a traceback."""
@@ -254,3 +270,69 @@ def test_plan_reports_the_bad_line(tmp_path, capsys):
     targets = write(tmp_path, '0 0\n1 1\n2 nan\n')
     assert plan_main(['--targets', str(targets), '--quiet']) == 2
     assert f'{targets}:3' in capsys.readouterr().err
+
+
+def test_a_long_tour_is_sampled_within_max_path_poses(tmp_path, capsys):
+    """30 targets at +-1e6 m: the JSON path keeps to the cap, every target a pose, a warning."""
+    points = np.random.default_rng(3).uniform(-1e6, 1e6, (30, 2))
+    targets = write(tmp_path, '\n'.join(f'{x} {y}' for x, y in points))
+    out = tmp_path / 'tour.json'
+    out_csv = tmp_path / 'path.csv'
+    assert plan_main(['--targets', str(targets), '--time-limit', '0.5', '--quiet', '--json',
+                      str(out), '--csv-path', str(out_csv), '--max-path-poses', '2000']) == 0
+    assert 'exceed --max-path-poses 2000' in capsys.readouterr().err
+    path = np.array(json.loads(out.read_text())['path'])
+    assert 60 <= len(path) <= 2000
+    for target in points:
+        assert np.min(np.hypot(*(path[:, :2] - target).T)) < 1e-6
+    np.testing.assert_allclose(np.loadtxt(out_csv, delimiter=',', skiprows=1), path,
+                               rtol=1e-8)
+
+
+def test_a_failed_write_leaves_no_file(tmp_path):
+    """A write that raises half-way leaves neither the output nor a temporary file."""
+    target = tmp_path / 'out.json'
+
+    def half(temporary):
+        with open(temporary, 'w', encoding='utf-8') as stream:
+            stream.write('{"sequence": [')
+        raise OSError('disk full')
+
+    with pytest.raises(OSError, match='disk full'):
+        _write_atomically(target, half)
+    assert list(tmp_path.iterdir()) == []
+    _write_atomically(target, lambda temporary: open(temporary, 'w').write('{}'))
+    assert [p.name for p in tmp_path.iterdir()] == ['out.json'] and target.read_text() == '{}'
+
+
+def interrupted(command, tmp_path):
+    """Run ``command`` (a wism entry point with arguments), Ctrl-C it once it plans."""
+    program = f'import sys; from wism_planner.cli import {command[0]}; ' \
+        f'sys.exit({command[0]}({command[1:]!r}))'
+    process = subprocess.Popen([sys.executable, '-c', program], stderr=subprocess.PIPE,
+                               stdout=subprocess.PIPE, cwd=tmp_path)
+    seen = b''
+    deadline = time.monotonic() + 120
+    # The progress bar draws once planning has started (after the warm-up).
+    while b'best' not in seen and time.monotonic() < deadline:
+        chunk = os.read(process.stderr.fileno(), 4096)
+        if not chunk:
+            break
+        seen += chunk
+    sent = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    return process.returncode, time.monotonic() - sent, out.decode(), (seen + err).decode()
+
+
+def test_ctrl_c_keeps_the_best_tour_and_writes_the_outputs(tmp_path):
+    """Ctrl-C while planning: the best tour so far is printed and written; exit 130."""
+    code, seconds, out, err = interrupted(
+        ['plan_main', '--random', '150', '--seed', '1', '--time-limit', '60', '--json',
+         'tour.json', '--plot', 'tour.png'], tmp_path)
+    assert code == 130 and seconds < 10.0
+    assert 'Traceback' not in err and 'interrupted' in err
+    record = json.loads((tmp_path / 'tour.json').read_text())
+    assert sorted(record['sequence']) == list(range(150))
+    assert record['elapsed'] < 60 and f"cost {record['cost']:.4f} m" in out
+    assert (tmp_path / 'tour.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'

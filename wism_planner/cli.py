@@ -22,10 +22,14 @@ training data and fits the window-cost model.
 """
 
 import argparse
+from contextlib import contextmanager
 import json
 import math
+import os
 from pathlib import Path
+import signal
 import sys
+import tempfile
 
 import numpy as np
 
@@ -68,6 +72,67 @@ def _load_targets(args, seed):
     return random_instance(args.random, args.density, seed) * args.turning_radius
 
 
+# Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+_INTERRUPTED = 130
+
+
+class _Interrupt:
+    """
+    Ctrl-C as a stop request while planning, a KeyboardInterrupt before.
+
+    ``should_stop`` turns True on the first Ctrl-C once ``planning`` is set, so the
+    planner returns its best tour; a second Ctrl-C interrupts at once.
+    """
+
+    def __init__(self):
+        self.planning = False
+        self.requested = False
+
+    def should_stop(self) -> bool:
+        return self.requested
+
+    def _handle(self, signum, frame):
+        if self.planning and not self.requested:
+            self.requested = True
+            return
+        raise KeyboardInterrupt
+
+    @contextmanager
+    def installed(self):
+        previous = signal.signal(signal.SIGINT, self._handle)
+        try:
+            yield self
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _write_atomically(path, write) -> None:
+    """
+    Call ``write(temporary path)``, then move the file to ``path``.
+
+    A failed write (a full disk, a bad format) leaves no partial or empty file; the
+    temporary file keeps ``path``'s suffix, which picks matplotlib's format.
+    """
+    path = Path(path)
+    fd, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else '.',
+                                     prefix=f'.{path.name}.', suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(temporary)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def _write_json(path, record) -> None:
+    def write(temporary):
+        with open(temporary, 'w', encoding='utf-8') as stream:
+            json.dump(record, stream, indent=1)
+
+    _write_atomically(path, write)
+
+
 def dtp_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``wism-dtp``."""
     parser = argparse.ArgumentParser(
@@ -98,16 +163,27 @@ def dtp_main(argv=None) -> int:
     """Entry point of ``wism-dtp``; returns the exit code (2 on bad input)."""
     parser = dtp_parser()
     args = parser.parse_args(argv)
+    interrupt = _Interrupt()
     try:
-        _check_outputs(args)
-        points = _load_targets(args, args.seed)
-        sequence = etsp_sequence(points) if args.sequence == 'etsp' else np.arange(len(points))
-        solution = solve_dtp(points, sequence, turning_radius=args.turning_radius,
-                             closed=not args.open, k_max=args.k_max,
-                             gap_tolerance=args.gap_tolerance, time_limit=args.time_limit)
+        with interrupt.installed():
+            _check_outputs(args)
+            points = _load_targets(args, args.seed)
+            sequence = etsp_sequence(points) if args.sequence == 'etsp' else \
+                np.arange(len(points))
+            interrupt.planning = True
+            solution = solve_dtp(points, sequence, turning_radius=args.turning_radius,
+                                 closed=not args.open, k_max=args.k_max,
+                                 gap_tolerance=args.gap_tolerance, time_limit=args.time_limit,
+                                 should_stop=interrupt.should_stop)
     except (TargetFileError, ValueError) as error:
         print(f'wism-dtp: error: {error}', file=sys.stderr)
         return 2
+    except MemoryError:
+        print('wism-dtp: error: not enough memory for this many targets', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('wism-dtp: interrupted', file=sys.stderr)
+        return _INTERRUPTED
     line = (f'{len(points)} targets, {args.sequence} sequence: cost {solution.cost:.4f} m, '
             f'lower bound {solution.lower_bound:.4f} m, gap {100 * solution.gap:.3f} %, '
             f'{solution.elapsed:.3f} s (stopped on {solution.stop_reason})')
@@ -128,22 +204,29 @@ def dtp_main(argv=None) -> int:
                 'elapsed': solution.elapsed,
                 'stop_reason': solution.stop_reason,
             }
-            with open(args.json, 'w', encoding='utf-8') as stream:
-                json.dump(record, stream, indent=1)
+            _write_json(args.json, record)
         if args.plot:
             from .plotting import plot_tour
 
             title = (f'{len(points)} targets, rho = {solution.turning_radius:g} m: '
                      f'cost {solution.cost:.2f} m, lower bound {solution.lower_bound:.2f} m, '
                      f'gap {100 * solution.gap:.2f} %')
-            plot_tour(args.plot, points, solution.sequence, solution.headings,
-                      solution.turning_radius, title, closed=solution.closed)
+            _write_atomically(args.plot, lambda temporary: plot_tour(
+                temporary, points, solution.sequence, solution.headings,
+                solution.turning_radius, title, closed=solution.closed))
     except OSError as error:
         print(f'wism-dtp: error: cannot write output: {error}', file=sys.stderr)
         return 2
     if not args.quiet:
         print(line)
+    if interrupt.requested:
+        print('wism-dtp: interrupted: the best headings so far', file=sys.stderr)
+        return _INTERRUPTED
     return 0
+
+
+# Poses in a sampled path at most, by default: 1e6 rows are about 60 MB of JSON.
+_MAX_PATH_POSES = 1_000_000
 
 
 def plan_parser() -> argparse.ArgumentParser:
@@ -182,6 +265,10 @@ def plan_parser() -> argparse.ArgumentParser:
     parser.add_argument('--step', type=float, default=None,
                         help='spacing of the sampled path in metres (default 0.1 turning '
                              'radius)')
+    parser.add_argument('--max-path-poses', type=int, default=_MAX_PATH_POSES,
+                        help='most poses in the sampled path of --json and --csv-path; a '
+                             f'coarser step keeps a longer tour within it (default '
+                             f'{_MAX_PATH_POSES})')
     parser.add_argument('--json', metavar='OUT', help='write the tour as JSON')
     parser.add_argument('--plot', metavar='OUT.png', help='write a picture of the tour')
     parser.add_argument('--csv-path', metavar='OUT', help='write the sampled poses x,y,yaw')
@@ -214,32 +301,51 @@ def plan_main(argv=None) -> int:
         options['max_evaluations'] = args.max_evaluations
     if args.model is not None:
         options['model'] = args.model
+    interrupt = _Interrupt()
     try:
-        seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
-        points = _load_targets(args, seed)
-        _check_outputs(args)
-        if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
-            raise ValueError(f'--step must be a positive number of metres; got {args.step}')
-        step = args.step if args.step is not None else 0.1 * args.turning_radius
-        # Kernels compile (first run) or load from numba's cache outside the budget.
-        warm_up(args.method, args.model)
-        tour = plan_tour(points, time_limit=args.time_limit, turning_radius=args.turning_radius,
-                         method=args.method, seed=args.seed, on_progress=on_progress,
-                         **options)
-    except (TargetFileError, ModelFileError, ValueError) as error:
+        with interrupt.installed():
+            seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
+            points = _load_targets(args, seed)
+            _check_outputs(args)
+            if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
+                raise ValueError(f'--step must be a positive number of metres; got '
+                                 f'{args.step}')
+            if args.max_path_poses < 2:
+                raise ValueError(f'--max-path-poses must be at least 2; got '
+                                 f'{args.max_path_poses}')
+            step = args.step if args.step is not None else 0.1 * args.turning_radius
+            # Kernels compile (first run) or load from numba's cache outside the budget.
+            warm_up(args.method, args.model)
+            interrupt.planning = True
+            tour = plan_tour(points, time_limit=args.time_limit,
+                             turning_radius=args.turning_radius, method=args.method,
+                             seed=args.seed, on_progress=on_progress,
+                             should_stop=interrupt.should_stop, **options)
+    except (TargetFileError, ModelFileError, ValueError, MemoryError,
+            KeyboardInterrupt) as error:
         bar.enabled = bar.enabled and state['last'] is not None
         bar.close()
+        if isinstance(error, KeyboardInterrupt):
+            print('wism-plan: interrupted before planning', file=sys.stderr)
+            return _INTERRUPTED
+        if isinstance(error, MemoryError):
+            error = 'not enough memory for this many targets'
         print(f'wism-plan: error: {error}', file=sys.stderr)
         return 2
     bar.move_to(min(tour.elapsed, bar.total))
     bar.close(f'cost {tour.cost:.3f} m')
+    path_step = tour.path_step(step, args.max_path_poses)
+    if (args.json or args.csv_path) and path_step != step:
+        print(f'warning: the path of the {tour.cost:.1f} m tour at --step {step:g} m would '
+              f'exceed --max-path-poses {args.max_path_poses}; sampled every '
+              f'{path_step:.4g} m', file=sys.stderr)
     try:
         if args.json:
-            with open(args.json, 'w', encoding='utf-8') as stream:
-                json.dump(tour.to_dict(step=step), stream, indent=1)
+            _write_json(args.json, tour.to_dict(step=path_step))
         if args.csv_path:
-            np.savetxt(args.csv_path, tour.sample(step), delimiter=',', header='x,y,yaw',
-                       comments='', fmt='%.9g')
+            _write_atomically(args.csv_path, lambda temporary: np.savetxt(
+                temporary, tour.sample(path_step), delimiter=',', header='x,y,yaw',
+                comments='', fmt='%.9g'))
         if args.plot:
             from .plotting import plot_tour
 
@@ -247,8 +353,8 @@ def plan_main(argv=None) -> int:
                 f', lower bound {tour.lower_bound:.2f} m, gap {100 * tour.gap:.2f} %'
             title = (f'{args.method}: {len(points)} targets, rho = {tour.turning_radius:g} m\n'
                      f'cost {tour.cost:.2f} m{bound}')
-            plot_tour(args.plot, points, tour.sequence, tour.headings, tour.turning_radius,
-                      title)
+            _write_atomically(args.plot, lambda temporary: plot_tour(
+                temporary, points, tour.sequence, tour.headings, tour.turning_radius, title))
     except OSError as error:
         print(f'wism-plan: error: cannot write output: {error}', file=sys.stderr)
         return 2
@@ -259,6 +365,9 @@ def plan_main(argv=None) -> int:
         for warning in tour.warnings:
             print(f'warning: {warning}', file=sys.stderr)
         print(tour.summary())
+    if interrupt.requested:
+        print('wism-plan: interrupted: the best tour so far', file=sys.stderr)
+        return _INTERRUPTED
     return 0
 
 

@@ -104,17 +104,26 @@ class TargetFileError(ValueError):
 _SEPARATOR = re.compile(r'[,\s;]+')
 
 
+def _number(field):
+    """Return the field as a float, or None."""
+    try:
+        return float(field)
+    except ValueError:
+        return None
+
+
 def read_targets(path) -> np.ndarray:
     """
     Read targets from a text file: one ``x y`` or ``id x y`` row per target.
 
     Values may be separated by commas, semicolons or white space; ``#`` starts a
-    comment; a first row that is not numeric is taken as a header.
+    comment; a first row of names only (no field a number) is taken as a header.  A
+    UTF-8 byte-order mark (as spreadsheets write) is skipped.
 
     :raises TargetFileError: naming the line of the first malformed row.
     """
     try:
-        with open(path, encoding='utf-8') as stream:
+        with open(path, encoding='utf-8-sig') as stream:
             lines = stream.read().splitlines()
     except (OSError, UnicodeDecodeError) as error:
         raise TargetFileError(f'{path}: cannot read: {error}') from None
@@ -126,13 +135,12 @@ def read_targets(path) -> np.ndarray:
         if not text:
             continue
         fields = [f for f in _SEPARATOR.split(text) if f]
-        try:
-            values = [float(f) for f in fields]
-        except ValueError:
-            if not seen_data and not rows:
+        values = [_number(f) for f in fields]
+        if None in values:
+            if not seen_data and all(v is None for v in values):
                 seen_data = True  # a header line
                 continue
-            raise TargetFileError(f'{path}:{number}: not a number in {line.strip()!r}') from None
+            raise TargetFileError(f'{path}:{number}: not a number in {line.strip()!r}')
         seen_data = True
         if len(values) not in (2, 3):
             raise TargetFileError(f'{path}:{number}: expected "x y" or "id x y", got '

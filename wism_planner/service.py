@@ -402,17 +402,12 @@ class PlanningService:
 
     def _path(self, tour, p):
         """Sample the tour every path_resolution m, coarser if max_path_poses needs it."""
-        step = p['path_resolution']
-        # Each leg gives ceil(length / step) poses at most, plus one.
-        needed = tour.cost / step + 2 * len(tour.sequence)
-        if needed > p['max_path_poses']:
-            budget = p['max_path_poses'] - 2 * len(tour.sequence)
-            step = tour.cost / budget if budget > 0 else math.inf
-            if not math.isfinite(step):
-                self._log('warning', f'{len(tour.sequence)} targets need more than '
-                          f'max_path_poses = {p["max_path_poses"]} poses; the path '
-                          'holds the targets alone')
-                return tour.sample(max(tour.cost, 1.0) * 2.0)
+        step = tour.path_step(p['path_resolution'], p['max_path_poses'])
+        if not math.isfinite(step):
+            self._log('warning', f'{len(tour.sequence)} targets need more than '
+                      f'max_path_poses = {p["max_path_poses"]} poses; the path holds the '
+                      'targets alone')
+        elif step != p['path_resolution']:
             self._log('warning', f'the {tour.cost:.1f} m tour at path_resolution '
                       f'{p["path_resolution"]:g} m would exceed max_path_poses = '
                       f'{p["max_path_poses"]}; sampled every {step:.4g} m')

@@ -134,7 +134,7 @@ class Tour:
     (or fitness) value of the EA, NaN for the other methods.  Duplicated targets are
     visited together; ``merged`` lists (duplicate, kept) index pairs.  ``warnings``
     names the phases the budget cut short; ``stop_reason`` says why the run ended:
-    ``'exact'`` (n <= 3 solved to the gap), ``'time_limit'``, ``'cancelled'``,
+    ``'exact'`` (one target), ``'time_limit'``, ``'cancelled'``,
     ``'generations'`` or ``'evaluations'`` (EA caps), ``'gap'`` or ``'k_max'`` (the
     final IRIS finished) and ``'done'`` (``'aa'``, ``'sa'``).
     """
@@ -161,13 +161,30 @@ class Tour:
         """
         Poses (x, y, yaw) every ``step`` metres along the closed tour.
 
-        The first and last rows are the first target; every target is a row, exactly.
+        The first and last rows are the first target; every target is a row, exactly
+        (``step`` inf: nothing else).
         Yaw is wrapped to [-pi, pi) (``headings`` keep [0, 2 pi)).
         """
         step = float(step)
-        if not (step > 0.0 and math.isfinite(step)):
+        if not step > 0.0:
             raise ValueError(f'step must be a positive number of metres; got {step!r}')
+        if not math.isfinite(step):
+            # The targets alone (and the first again), as path_step's inf asks.
+            step = 2.0 * max(self.cost, 1.0)
         return tour_poses(self.points, self.sequence, self.headings, self.turning_radius, step)
+
+    def path_step(self, step: float, max_poses: int) -> float:
+        """
+        Return the sampling step (m) for at most ``max_poses`` poses, ``step`` if it fits.
+
+        Each leg gives at most ceil(length / step) + 1 poses.  Returns inf when the
+        targets alone exceed ``max_poses`` (then ``sample(inf)`` gives just them).
+        """
+        needed = self.cost / step + 2 * len(self.sequence)
+        if needed <= max_poses:
+            return step
+        room = max_poses - 2 * len(self.sequence)
+        return self.cost / room if room > 0 else math.inf
 
     def summary(self) -> str:
         """One line: method, cost, lower bound, gap, counters and time."""
@@ -507,8 +524,7 @@ class _Run:
             self.sequence = np.arange(self.n)
             self.headings = np.zeros(self.n)
             self.cost = tour_length(self.points, self.sequence, self.headings, self.r)
-            reason = self.final()
-            self.stop_reason = 'exact' if reason in ('gap', 'k_max', 'exact') else reason
+            self.stop_reason = self.final()
             return
         growth = min(max((self.n - _IRIS_SMALL_N) / (_IRIS_LARGE_N - _IRIS_SMALL_N), 0.0), 1.0)
         share = _IRIS_SHARE + growth * (_IRIS_LARGE_SHARE - _IRIS_SHARE)
