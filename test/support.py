@@ -45,6 +45,36 @@ def import_ray():
     return pytest.importorskip('ray', reason="Ray is not installed: pip install -e '.[ray]'")
 
 
+def dense_optimum(points, sequence, turning_radius, k, closed=True):
+    """
+    Return the best tour over k uniform headings per location (numpy DP, not IRIS).
+
+    A feasible tour's length, so at least the DTP's optimum, and it converges to that
+    optimum as k grows; ``closed=False`` omits the closing leg (free end headings).
+    """
+    import numpy as np
+
+    from wism_planner.dubins import dubins_lengths
+
+    ordered = np.asarray(points, dtype=float)[sequence]
+    n = len(ordered)
+    headings = np.arange(k) * (2 * np.pi / k)
+    h1, h2 = (g.ravel() for g in np.meshgrid(headings, headings, indexing='ij'))
+    weights = []
+    for i in range(n if closed else n - 1):
+        a, b = ordered[i], ordered[(i + 1) % n]
+        starts = np.column_stack([np.full(k * k, a[0]), np.full(k * k, a[1]), h1])
+        ends = np.column_stack([np.full(k * k, b[0]), np.full(k * k, b[1]), h2])
+        weights.append(dubins_lengths(starts, ends, turning_radius).reshape(k, k))
+    # cost[s, j]: best walk from heading s at location 0 to heading j at the current one.
+    cost = weights[0].copy()
+    for w in weights[1:-1] if closed else weights[1:]:
+        cost = np.min(cost[:, :, None] + w[None, :, :], axis=1)
+    if not closed:
+        return float(cost.min())
+    return float(np.min(cost[:, :, None] + weights[-1][None, :, :], axis=1).diagonal().min())
+
+
 def private_domain_id() -> int:
     """Return a ROS domain id of this process's own (1..100), away from the default 0."""
     return 1 + os.getpid() % 100

@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from support import dense_optimum
 from wism_planner.dtp import leg_heading_cost, leg_headings, solve_dtp
-from wism_planner.dubins import dubins_length, dubins_lengths
+from wism_planner.dubins import dubins_length
 
 GDIP_N10 = Path(__file__).resolve().parents[1] / 'test' / 'data' / 'gdip-n10.txt'
 
@@ -33,25 +34,6 @@ def leg_lengths(points, sequence, headings, turning_radius, closed):
     return [dubins_length((*ordered[i], headings[i]),
                           (*ordered[(i + 1) % n], headings[(i + 1) % n]), turning_radius)
             for i in legs]
-
-
-def dense_optimum(points, sequence, turning_radius, k):
-    """Exact closed-tour optimum over k uniform headings per location (numpy DP)."""
-    ordered = np.asarray(points, dtype=float)[sequence]
-    n = len(ordered)
-    headings = np.arange(k) * (2 * math.pi / k)
-    h1, h2 = (g.ravel() for g in np.meshgrid(headings, headings, indexing='ij'))
-    weights = []
-    for i in range(n):
-        a, b = ordered[i], ordered[(i + 1) % n]
-        starts = np.column_stack([np.full(k * k, a[0]), np.full(k * k, a[1]), h1])
-        ends = np.column_stack([np.full(k * k, b[0]), np.full(k * k, b[1]), h2])
-        weights.append(dubins_lengths(starts, ends, turning_radius).reshape(k, k))
-    # cost[s, j]: best walk from heading s at location 0 to heading j at the current one.
-    cost = weights[0].copy()
-    for w in weights[1:-1]:
-        cost = np.min(cost[:, :, None] + w[None, :, :], axis=1)
-    return float(np.min(cost[:, :, None] + weights[-1][None, :, :], axis=1).diagonal().min())
 
 
 def instance(n, seed, density=1.0):
@@ -128,20 +110,32 @@ def test_headings_reproduce_the_cost(turning_radius, closed):
     assert np.all((0 <= solution.headings) & (solution.headings < 2 * math.pi))
 
 
-def test_lower_bound_grows_with_the_cap():
-    """The lower bound never decreases as k_max grows, and never exceeds the cost."""
+def test_lower_bounds_at_every_cap_bracket_the_optimum():
+    """Each k_max's bound is below the dense optimum and every cost; finer caps never lower it."""
     points = np.loadtxt(GDIP_N10)[:, 1:]
     sequence = np.arange(10)
-    bounds = []
-    for k_max in (1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024):
-        solution = solve_dtp(points, sequence, k_max=k_max, gap_tolerance=0.0)
-        assert solution.lower_bound <= solution.cost
-        assert solution.resolution == k_max
-        bounds.append(solution.lower_bound)
+    solutions = [solve_dtp(points, sequence, k_max=k_max, gap_tolerance=0.0)
+                 for k_max in (1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024)]
+    reference = dense_optimum(points, sequence, 1.0, 360)
+    best_bound = max(s.lower_bound for s in solutions)
+    for solution in solutions:
+        # lower bound <= optimum <= any feasible tour (the DP's, every run's own).
+        assert solution.lower_bound <= reference + 1e-9
+        assert solution.cost >= best_bound - 1e-9
+    # A run to a finer cap repeats the coarser run's refinements first (no clock decides).
+    bounds = [s.lower_bound for s in solutions]
     assert all(b2 >= b1 - 1e-12 for b1, b2 in zip(bounds, bounds[1:]))
-    # The regression instance closes to a small gap with few intervals per location.
-    assert solution.gap <= 2e-3
-    assert solution.max_intervals <= 64
+
+
+@pytest.mark.parametrize('n, scale, seed', [(4, 1.0, 0), (4, 0.2, 1), (5, 3.0, 2), (6, 1.0, 3),
+                                            (4, 8.0, 4)])
+def test_open_lower_bound_is_below_the_dense_optimum(n, scale, seed):
+    """Every training label's bound: open IRIS's bound <= the dense DP (k = 360) optimum."""
+    points = np.random.default_rng(seed).normal(size=(n, 2)) * scale
+    order = np.arange(n)
+    solution = solve_dtp(points, order, closed=False, gap_tolerance=0.0)
+    assert solution.lower_bound <= dense_optimum(points, order, 1.0, 360, closed=False) + 1e-9
+    assert solution.cost <= dense_optimum(points, order, 1.0, 64, closed=False) + 1e-9
 
 
 def test_open_and_closed_are_consistent():

@@ -20,6 +20,7 @@ import time
 import numpy as np
 import pytest
 
+from support import dense_optimum
 from wism_planner.baselines import alternating_headings, sampled_tour, tour_length
 from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
@@ -57,15 +58,21 @@ def test_every_method_returns_a_consistent_tour(method):
     assert record['method'] == method and len(record['path']) > 12
 
 
-def test_small_instances_are_solved_without_the_ea():
-    """1, 2 and 3 targets: the only sequence, IRIS headings, no generations."""
-    assert plan_tour([[1.0, 2.0]], time_limit=1.0).cost == 0.0
-    for n in (2, 3):
-        points = random_instance(n, 1.0, seed=n)
-        tour = plan_tour(points, time_limit=5.0)
-        assert tour.generations == 0 and tour.stop_reason == 'exact'
-        exact = solve_dtp(points, np.arange(n), k_max=1024)
-        assert tour.cost == pytest.approx(exact.cost, rel=1e-3)
+@pytest.mark.parametrize('n, scale', [(2, 1.0), (3, 1.0), (3, 0.1), (2, 5.0)])
+def test_small_instances_are_solved_without_the_ea(n, scale):
+    """2 and 3 targets: one sequence up to reversal; IRIS brackets the dense optimum."""
+    points = np.random.default_rng(n).normal(size=(n, 2)) * scale
+    tour = plan_tour(points, time_limit=5.0)
+    assert tour.generations == 0 and tour.stop_reason in ('gap', 'k_max')
+    reference = dense_optimum(points, tour.sequence, 1.0, 360)
+    assert tour.lower_bound <= reference + 1e-9
+    assert tour.cost <= dense_optimum(points, tour.sequence, 1.0, 64) + 1e-9
+    assert tour.cost <= reference * 1.001 + 1e-9
+
+
+def test_one_target_is_exact():
+    tour = plan_tour([[1.0, 2.0]], time_limit=1.0)
+    assert tour.cost == 0.0 and tour.stop_reason == 'exact'
 
 
 def test_duplicates_are_merged_and_visited_together():
@@ -139,7 +146,9 @@ def test_time_limit_is_the_whole_budget():
     tour = plan_tour(points, time_limit=1.0, seed=0)
     elapsed = time.perf_counter() - t0
     assert tour.stop_reason == 'time_limit' and tour.generations > 0
-    assert elapsed < 1.5 * 1.0 + 1.0
+    # The promise is max(5 %, 50 ms) (benchmarks/stress.py measures it); this guards
+    # against overruns with room for a shared machine.
+    assert elapsed < 1.0 + 0.25
 
 
 def test_cancellation_returns_promptly_with_the_best_so_far():

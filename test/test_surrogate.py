@@ -107,9 +107,12 @@ def test_cached_estimates_equal_uncached_ones():
         np.testing.assert_array_equal(big.population_estimates(population), fresh)
         np.testing.assert_array_equal(tiny.population_estimates(population), fresh)
         misses.append(big.cache_info['misses'])
-    # The second pass finds nearly every window in the big table (a direct-mapped table:
-    # the rare two keys sharing a slot evict each other).
-    assert 1700 < misses[0] <= 60 * 30 and misses[1] - misses[0] <= 18
+    # A window and its reverse share an entry: count the distinct ones independently.
+    distinct = {min(tuple(w), tuple(w[::-1])) for seq in population
+                for w in (np.roll(seq, -i)[:4] for i in range(60))}
+    # 2^19 two-slot buckets for these few keys: no bucket overflows, so each window
+    # misses once, on the first pass, and the second pass hits every time.
+    assert misses == [len(distinct), len(distinct)]
     assert big.cache_info['hits'] + misses[1] == 2 * 60 * 30
     assert tiny.cache_info['filled'] <= 8
 

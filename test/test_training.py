@@ -19,9 +19,8 @@ import sys
 import numpy as np
 import pytest
 
-from support import import_ray
+from support import dense_optimum, import_ray
 from wism_planner.cli import train_main
-from wism_planner.dtp import solve_dtp
 from wism_planner.surrogate import load_model, TourEstimator
 from wism_planner.training import (ChunkFailure, generate_dataset, label_windows,
                                    load_dataset, sample_windows)
@@ -39,14 +38,15 @@ def test_sampled_windows_follow_the_requested_distribution():
         sample_windows(rng, 5, 'uniform')
 
 
-def test_labels_are_open_iris_costs_with_their_lower_bounds():
-    """Each label is the open-DTP cost found by IRIS, above its lower bound."""
+def test_labels_bracket_the_dense_optimum_of_each_window():
+    """Lower bound <= optimum <= dense DP; the cost within the gap tolerance of the bound."""
     windows_xy = sample_windows(np.random.default_rng(1), 8)
-    cost, lower_bound = label_windows(windows_xy, k_max=256, gap_tolerance=1e-3)
+    cost, lower_bound = label_windows(windows_xy, gap_tolerance=1e-2)
     for w, c, lb in zip(windows_xy, cost, lower_bound):
-        solution = solve_dtp(w, np.arange(4), closed=False, k_max=256, gap_tolerance=1e-3)
-        assert c == solution.cost and lb == solution.lower_bound
-        assert lb <= c <= lb * 1.01 + 1e-9
+        reference = dense_optimum(w, np.arange(4), 1.0, 180, closed=False)
+        assert lb <= reference + 1e-9
+        # (c - lb) / c <= 1 % and lb <= optimum <= reference.
+        assert c <= reference / (1 - 1e-2) + 1e-9 and c >= lb
 
 
 def test_generation_is_chunked_reproducible_and_resumes(tmp_path):

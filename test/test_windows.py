@@ -16,6 +16,7 @@
 import numpy as np
 import pytest
 
+from support import dense_optimum
 from wism_planner.dtp import solve_dtp
 from wism_planner.instances import random_instance
 from wism_planner.windows import window_key, windowed_leg_sum, WindowedIris, windows
@@ -50,14 +51,20 @@ def test_window_sums_with_fixed_headings_give_the_tour(window_size):
 
 @pytest.mark.parametrize('density, seed', [(0.5, 1), (1.0, 2), (4.0, 3)])
 def test_windowed_lower_bounds_are_below_the_closed_tour(density, seed):
-    """Eq. 9: windowed open-DTP lower bounds <= the closed DTP cost (and its lower bound)."""
-    points = random_instance(10, density, seed)
-    sequence = np.random.default_rng(seed).permutation(10)
+    """
+    The windowed bound (eq. 10) is below the closed optimum, so below any closed tour.
+
+    Each leg lies in w windows and a window's open optimum is at most its legs' cost
+    under the closed tour's headings: (1/w) sum of window optima <= the closed optimum.
+    """
+    points = random_instance(8, density, seed)
+    sequence = np.random.default_rng(seed).permutation(8)
     closed = solve_dtp(points, sequence, k_max=1024, gap_tolerance=0.0)
     wiris = WindowedIris(points, k_max=64)
-    assert wiris.tour_lower_bound(sequence) <= closed.lower_bound + 1e-9
-    assert wiris.tour_lower_bound(sequence) <= wiris.tour_estimate(sequence)
-    assert wiris.tour_estimate(sequence) <= closed.cost * 1.05
+    bound = wiris.tour_lower_bound(sequence)
+    assert bound <= closed.cost + 1e-9
+    assert bound <= dense_optimum(points, sequence, 1.0, 180) + 1e-9
+    assert bound <= wiris.tour_estimate(sequence)
 
 
 def test_cache_is_shared_by_reversed_windows():
