@@ -13,7 +13,7 @@
 # limitations under the License.
 
 
-"""2-opt on the surrogate, against full recomputation of the estimate (eq. 8)."""
+"""2-opt on the surrogate, against full recomputation of the estimate (eq. 9)."""
 
 import numpy as np
 import pytest
@@ -50,7 +50,7 @@ def test_the_move_delta_is_the_change_of_the_whole_estimate(n):
     for i, j in pairs:
         delta = _two_opt_delta(pts, sequence, i, j, w, model, cache, work, old, new)
         after = estimator.tour_estimate(reversed_stretch(sequence, i, j))
-        # tour_estimate divides the window sum by w (eq. 8).
+        # tour_estimate divides the window sum by w (eq. 9).
         assert delta / w == pytest.approx(after - before, abs=1e-9 * before)
 
 

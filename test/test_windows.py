@@ -41,7 +41,7 @@ def test_window_key_is_reversal_symmetric():
 
 @pytest.mark.parametrize('window_size', [2, 3, 5])
 def test_window_sums_with_fixed_headings_give_the_tour(window_size):
-    """Eq. 7: (1/w) x the window leg sums equals the closed tour length for given headings."""
+    """eq:exact: (1/w) x the window leg sums equals the closed tour length for given headings."""
     points = random_instance(12, 1.0, seed=2)
     sequence = np.random.default_rng(2).permutation(12)
     solution = solve_dtp(points, sequence, k_max=64)

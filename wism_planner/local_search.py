@@ -17,7 +17,7 @@
 2-opt on the windowed surrogate: large sets improved where the EA cannot converge.
 
 A 2-opt move reverses a stretch of the sequence.  The surrogate is symmetric under
-reversal (eq. 8 sums window costs, each the same either way round), so only the
+reversal (eq. 9 sums window costs, each the same either way round), so only the
 windows that cross the two changed adjacencies change: the move's delta is the cost
 of those windows after it minus before (:func:`~wism_planner.surrogate.chain_cost`),
 a few cached window evaluations.  Candidates pair each target with its nearest

@@ -17,7 +17,8 @@
 WiSM, the windowing surrogate model (section V-B of the paper): fast tour estimates.
 
 A trained regression model predicts the open-DTP cost C̄ of a window of w + 1
-consecutive locations; the tour estimate is C̃_w(Σ) = (1/w) Σ_i C̄(Σ_{w,i}) (eq. 8).
+consecutive locations; the tour estimate is C̃_w(Σ) = (1/w) Σ_i C̄(Σ_{w,i}) (eq. 9 in the
+tex's numbering).
 Inference is a numba forward pass over exported weights (no torch).  Window costs are
 cached per instance in a fixed-size table keyed by the window's location indices in
 its canonical orientation (a window and its reverse share a key and a cost).
@@ -288,7 +289,7 @@ def window_cost(pts, sequence, start, model, cache, work):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def sequence_estimate(pts, sequence, model, cache, work):
-    """C̃_w of one sequence at unit radius (eq. 8)."""
+    """C̃_w of one sequence at unit radius (eq. 9)."""
     keys, values, stats = cache
     idx = work[0]
     total = 0.0
@@ -514,7 +515,7 @@ def load_model(path=None) -> SurrogateModel:
 
 class TourEstimator:
     """
-    Surrogate tour-cost estimates C̃_w (eq. 8) for sequences over one target set.
+    Surrogate tour-cost estimates C̃_w (eq. 9) for sequences over one target set.
 
     :param points: (n, 2) target positions in metres, n >= 2.
     :param model: a :class:`SurrogateModel`; None loads the shipped model.

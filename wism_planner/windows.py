@@ -18,8 +18,8 @@ Windowed tour costs (section V-A of the paper).
 
 A window of size w is w + 1 consecutive locations of a cyclic sequence; there are n of
 them, one starting at every position.  With the open-DTP cost C̄ of each window,
-C̃_w(Σ) = (1/w) Σ_i C̄(Σ_{w,i}) (eq. 8) estimates the closed DTP cost, and is a lower
-bound on it when each C̄ is (eq. 9).  ``WindowedIris`` evaluates it with open IRIS
+C̃_w(Σ) = (1/w) Σ_i C̄(Σ_{w,i}) (eq. 9) estimates the closed DTP cost, and is a lower
+bound on it when each C̄ is (eq. 10).  ``WindowedIris`` evaluates it with open IRIS
 (the paper's WIRIS evaluator) and caches every window's cost.
 """
 
@@ -60,7 +60,9 @@ def window_key(window) -> tuple:
 def windowed_leg_sum(points, sequence, headings, turning_radius: float = 1.0,
                      window_size: int = 3) -> float:
     """
-    Return (1/w) Σ_i of the leg lengths inside window i, for fixed headings (eq. 7).
+    Return (1/w) Σ_i of the leg lengths inside window i, for fixed headings.
+
+    The tex's eq:exact: the exact cost split into windows.
 
     ``headings[i]`` is the heading at ``points[sequence[i]]``.  Every leg lies in w
     windows, so this equals the closed tour length with those headings.
@@ -116,13 +118,13 @@ class WindowedIris:
         return hit
 
     def tour_estimate(self, sequence) -> float:
-        """Return C̃_w(sequence) (eq. 8) with open-IRIS window costs, in metres."""
+        """Return C̃_w(sequence) (eq. 9) with open-IRIS window costs, in metres."""
         seq = check_sequence(sequence, len(self.points))
         return sum(self.window_cost(w)[0] for w in windows(seq, self.window_size)) \
             / self.window_size
 
     def tour_lower_bound(self, sequence) -> float:
-        """Return (1/w) Σ of the windows' open-DTP lower bounds: <= the closed DTP (eq. 9)."""
+        """Return (1/w) Σ of the windows' open-DTP lower bounds: <= the closed DTP (eq. 10)."""
         seq = check_sequence(sequence, len(self.points))
         return sum(self.window_cost(w)[1] for w in windows(seq, self.window_size)) \
             / self.window_size
