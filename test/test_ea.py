@@ -19,8 +19,8 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from wism_planner.ea import (EAParameters, evolve, order_crossover, random_population,
-                             simple_inversion)
+from wism_planner.ea import (_breed, _cut_points, _select, _tournament, EAParameters, evolve,
+                             order_crossover, random_population, seed_state, simple_inversion)
 
 
 def invert(parent, i, j):
@@ -119,3 +119,66 @@ def test_cancellation_stops_a_slow_evaluator_promptly():
     assert result.stop_reason == 'cancelled'
     assert time.perf_counter() - t0 < 0.5
     assert np.isfinite(result.estimate)
+
+
+def test_tournaments_pick_ranks_with_the_order_statistic_odds():
+    """With replacement, size s: P(rank r wins) = ((P - r) / P)^s - ((P - r - 1) / P)^s."""
+    size, population = 3, 10
+    fitness = np.random.default_rng(0).permutation(population).astype(np.float64)
+    state = seed_state(5)
+    draws = 200000
+    wins = np.bincount([int(fitness[_tournament(fitness, size, state)]) for _ in range(draws)],
+                       minlength=population) / draws
+    r = np.arange(population)
+    expected = ((population - r) / population) ** size - \
+        ((population - r - 1) / population) ** size
+    # Standard errors are at most 0.0011.
+    np.testing.assert_allclose(wins, expected, atol=0.005)
+
+
+def test_cut_points_are_uniform_over_pairs():
+    """Every pair i < j of n positions is drawn with probability 1 / C(n, 2)."""
+    n = 6
+    state = seed_state(6)
+    counts = {}
+    for _ in range(150000):
+        i, j = _cut_points(state, n)
+        assert 0 <= i < j < n
+        counts[(i, j)] = counts.get((i, j), 0) + 1
+    assert len(counts) == 15
+    np.testing.assert_allclose(np.array(list(counts.values())) / 150000, 1 / 15, atol=0.004)
+
+
+@pytest.mark.parametrize('mutation_probability', [0.0, 0.3, 0.8, 1.0])
+def test_mutation_probability_splits_inversion_and_crossover(mutation_probability):
+    """Identical parents: crossover copies the parent, an inversion (i < j) never does."""
+    n = 12
+    parent = np.random.default_rng(1).permutation(n)
+    population = np.tile(parent, (8, 1))
+    offspring = np.empty((20000, n), dtype=np.int64)
+    _breed(population, np.zeros(8), offspring, 3, mutation_probability, seed_state(7),
+           np.zeros(n, dtype=np.bool_))
+    inverted = np.mean(np.any(offspring != parent, axis=1))
+    # Standard error at most 0.0036.
+    assert inverted == pytest.approx(mutation_probability, abs=0.015)
+
+
+def test_selection_keeps_the_elite_and_truncates_the_offspring():
+    """Elite copies of the best ever, then the best offspring in order of fitness."""
+    rng = np.random.default_rng(2)
+    n, size, elite = 7, 10, 3
+    population = np.stack([rng.permutation(n) for _ in range(size)])
+    fitness = rng.uniform(5, 6, size)
+    offspring = np.stack([rng.permutation(n) for _ in range(16)])
+    offspring_fitness = rng.uniform(4, 7, 16)
+    best = population[np.argmin(fitness)].copy()
+    best_value = np.array([fitness.min()])
+    before = best_value[0]
+    improved = _select(population, fitness, offspring, offspring_fitness, elite, best,
+                       best_value)
+    assert improved == (offspring_fitness.min() < before)
+    assert best_value[0] == min(offspring_fitness.min(), before)
+    if improved:
+        np.testing.assert_array_equal(best, offspring[np.argmin(offspring_fitness)])
+    np.testing.assert_array_equal(population[:elite], np.tile(best, (elite, 1)))
+    np.testing.assert_array_equal(fitness[elite:], np.sort(offspring_fitness)[:size - elite])

@@ -199,3 +199,69 @@ def test_baselines_order_as_in_the_paper():
     assert sorted(seq) == list(range(15))
     assert length == pytest.approx(closed_length(points, seq, headings), rel=1e-9)
     assert length < aa
+
+
+@pytest.mark.parametrize('step', [0.05, 0.3])
+def test_sampled_path_follows_the_legs_at_the_step(step):
+    """Poses step apart along the path: chords <= step, total ~ cost, yaw along travel."""
+    points = random_instance(15, 1.0, seed=9)
+    tour = plan_tour(points, time_limit=5.0, method='baseline', turning_radius=0.8)
+    poses = tour.sample(step)
+    chords = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    # A pose per step of arc (a chord is never longer than its arc), shorter at targets.
+    assert np.all(chords <= step + 1e-9)
+    # Chords of arcs s on radius r are 2 r sin(s / 2 r) >= s (1 - s^2 / 24 r^2).
+    assert tour.cost * (1 - step ** 2 / (24 * 0.8 ** 2)) - 1e-9 <= chords.sum() <= tour.cost
+    travel = np.arctan2(*np.diff(poses[:, :2], axis=0).T[::-1])
+    turn = np.abs((travel - poses[:-1, 2] + np.pi) % (2 * np.pi) - np.pi)
+    # The chord's direction is the yaw turned by half the arc's angle at most.
+    moving = chords > 1e-9
+    assert np.all(turn[moving] <= step / (2 * 0.8) + 1e-6)
+    for target, heading in zip(points[tour.sequence], tour.headings):
+        at = np.argmin(np.hypot(*(poses[:, :2] - target).T))
+        assert np.hypot(*(poses[at, :2] - target)) < 1e-9
+        assert abs((poses[at, 2] - heading + np.pi) % (2 * np.pi) - np.pi) < 1e-9
+    assert np.all((-np.pi <= poses[:, 2]) & (poses[:, 2] < np.pi))
+
+
+def test_paper_timing_runs_the_ea_for_the_whole_limit_then_iris_to_the_gap():
+    """The paper's protocol: the limit is the EA's, the final IRIS runs to its tolerance."""
+    points = random_instance(30, 1.0, seed=10)
+    tour = plan_tour(points, time_limit=0.5, method='wism-ea', seed=1, paper_timing=True,
+                     final_gap_tolerance=0.02)
+    assert tour.elapsed >= 0.5 and tour.gap <= 0.02
+    with pytest.raises(ValueError, match='paper_timing'):
+        plan_tour(points, time_limit=0.5, method='wism-ea', paper_timing='yes')
+
+
+@pytest.mark.parametrize('tolerance', [0.0, 0.05])
+def test_final_gap_tolerance_bounds_the_gap(tolerance):
+    points = random_instance(20, 1.0, seed=11)
+    tour = plan_tour(points, time_limit=20.0, method='baseline', k_max=256,
+                     final_gap_tolerance=tolerance)
+    assert tour.gap <= max(tolerance, 0.0) or tour.stop_reason == 'k_max'
+    assert tour.lower_bound <= dense_optimum(points, tour.sequence, 1.0, 180) + 1e-9
+    with pytest.raises(ValueError, match='final_gap_tolerance'):
+        plan_tour(points, time_limit=1.0, method='baseline', final_gap_tolerance=-0.1)
+
+
+def test_a_tiny_cache_gives_the_same_run():
+    """The window table only caches: 4 slots or 2^20, the same seeded run."""
+    points = random_instance(30, 1.0, seed=12)
+    runs = [plan_tour(points, time_limit=60.0, method='wism-ea', seed=2,
+                      max_evaluations=3000, cache_size=size) for size in (4, 1 << 20)]
+    np.testing.assert_array_equal(runs[0].sequence, runs[1].sequence)
+    assert runs[0].estimate == runs[1].estimate
+    with pytest.raises(ValueError, match='cache_size'):
+        plan_tour(points, time_limit=1.0, method='wism-ea', cache_size=0)
+
+
+def test_fitness_k_max_sets_the_windowed_iris_resolution():
+    """The same seeded WIRIS-EA run at k_max 4 and 16 estimates differently; 0 is refused."""
+    points = random_instance(12, 1.0, seed=13)
+    runs = [plan_tour(points, time_limit=60.0, method='wiris-ea', seed=3, fitness_k_max=k,
+                      max_generations=2, population_size=6, elite_size=2) for k in (4, 16)]
+    assert [run.parameters['fitness_k_max'] for run in runs] == [4, 16]
+    assert runs[0].estimate != runs[1].estimate
+    with pytest.raises(ValueError, match='fitness_k_max'):
+        plan_tour(points, time_limit=1.0, method='wiris-ea', fitness_k_max=0)

@@ -18,6 +18,7 @@ import pytest
 
 from support import dense_optimum
 from wism_planner.dtp import solve_dtp
+from wism_planner.dubins import dubins_length
 from wism_planner.instances import random_instance
 from wism_planner.windows import window_key, windowed_leg_sum, WindowedIris, windows
 
@@ -31,6 +32,23 @@ def test_windows_are_cyclic():
         windows([0, 1], 0)
     with pytest.raises(ValueError):
         windows([0], 3)
+
+
+@pytest.mark.parametrize('n', [2, 3])
+def test_fewer_targets_than_a_window_wrap_and_still_give_the_tour(n):
+    """Fewer than w + 1 targets: windows wrap around; each leg still counts w times."""
+    points = random_instance(n, 1.0, seed=n)
+    sequence = np.arange(n)[::-1]
+    rows = windows(sequence, 3)
+    assert rows.shape == (n, 4)
+    for i, row in enumerate(rows):
+        np.testing.assert_array_equal(row, [sequence[(i + k) % n] for k in range(4)])
+    headings = np.random.default_rng(n).uniform(0, 2 * np.pi, n)
+    closed = sum(dubins_length((*points[sequence[i]], headings[i]),
+                               (*points[sequence[(i + 1) % n]], headings[(i + 1) % n]))
+                 for i in range(n))
+    total = windowed_leg_sum(points, sequence, headings, 1.0, 3)
+    assert total == pytest.approx(closed, rel=1e-9)
 
 
 def test_window_key_is_reversal_symmetric():
