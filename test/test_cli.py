@@ -173,7 +173,7 @@ def test_cli_random_instance_in_file_order(capsys):
 ])
 def test_cli_bad_input_exits_2_without_traceback(args, message):
     """Bad files and arguments print the reason and exit with code 2, never a traceback."""
-    result = subprocess.run([sys.executable, '-m', 'wism_planner.cli', *args],
+    result = subprocess.run([sys.executable, '-m', 'wism_planner.cli', 'dtp', *args],
                             capture_output=True, text=True)
     assert result.returncode == 2
     assert message in result.stderr
@@ -336,3 +336,28 @@ def test_ctrl_c_keeps_the_best_tour_and_writes_the_outputs(tmp_path):
     assert sorted(record['sequence']) == list(range(150))
     assert record['elapsed'] < 60 and f"cost {record['cost']:.4f} m" in out
     assert (tmp_path / 'tour.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_both_commands_read_seeds_the_same_way(tmp_path):
+    """--seed S (or --instance-seed S) gives both commands the same --random instance."""
+    plan_out, dtp_out = tmp_path / 'plan.json', tmp_path / 'dtp.json'
+    assert plan_main(['--random', '9', '--seed', '4', '--time-limit', '0.3', '--quiet',
+                      '--json', str(plan_out)]) == 0
+    assert dtp_main(['--random', '9', '--instance-seed', '4', '--quiet', '--json',
+                     str(dtp_out)]) == 0
+    expected = random_instance(9, 1.0, 4)
+    np.testing.assert_array_equal(json.loads(dtp_out.read_text())['targets'], expected)
+    plan = json.loads(plan_out.read_text())
+    # The plan's path passes through every target of that instance.
+    path = np.array(plan['path'])
+    for target in expected:
+        assert np.min(np.hypot(*(path[:, :2] - target).T)) < 1e-9
+
+
+def test_module_entry_point_dispatches_to_the_three_commands():
+    run = [sys.executable, '-m', 'wism_planner.cli']
+    result = subprocess.run(run + ['dtp', '--random', '6', '--k-max', '16'],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and '6 targets, etsp sequence' in result.stdout
+    result = subprocess.run(run, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and '{plan,dtp,train}' in result.stderr

@@ -38,15 +38,26 @@ from .etsp import etsp_sequence
 from .instances import random_instance, read_targets, TargetFileError
 
 
-def _targets_arguments(parser):
+def _targets_arguments(parser, seed_help):
+    """Add the target source of both commands: a file or the paper's random instance."""
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument('--targets', metavar='FILE',
-                        help='target file: rows "x y" or "id x y" (comma or space separated)')
+                        help='target file: rows "x y" or "id x y" (comma or space separated, '
+                             '# comments, optional header)')
     source.add_argument('--random', type=int, metavar='N',
                         help="N random targets in the paper's square of side sqrt(N / density)")
     parser.add_argument('--density', type=float, default=1.0,
                         help='targets per square turning radius for --random (default 1.0)')
-    parser.add_argument('--seed', type=int, default=0, help='seed for --random (default 0)')
+    parser.add_argument('--seed', type=int, default=None, help=seed_help)
+    parser.add_argument('--instance-seed', type=int, default=None,
+                        help='seed of --random (default: --seed, else 0)')
+
+
+def _instance_seed(args):
+    """--instance-seed, else --seed, else 0: the same instance for the same numbers."""
+    if args.instance_seed is not None:
+        return args.instance_seed
+    return args.seed or 0
 
 
 # What matplotlib's Agg canvas writes (the file's suffix picks the format).
@@ -139,7 +150,7 @@ def dtp_parser() -> argparse.ArgumentParser:
         prog='wism-dtp',
         description='Find the headings of a Dubins tour through targets in a given order '
                     '(IRIS) and print its length, a lower bound and the gap.')
-    _targets_arguments(parser)
+    _targets_arguments(parser, 'seed of --random (IRIS itself is deterministic)')
     parser.add_argument('--sequence', choices=('etsp', 'file'), default='etsp',
                         help='visiting order: a near-optimal Euclidean TSP tour (default) or '
                              'the order of the targets')
@@ -167,7 +178,7 @@ def dtp_main(argv=None) -> int:
     try:
         with interrupt.installed():
             _check_outputs(args)
-            points = _load_targets(args, args.seed)
+            points = _load_targets(args, _instance_seed(args))
             sequence = etsp_sequence(points) if args.sequence == 'etsp' else \
                 np.arange(len(points))
             interrupt.planning = True
@@ -237,19 +248,8 @@ def plan_parser() -> argparse.ArgumentParser:
         prog='wism-plan',
         description='Plan a short closed Dubins tour through targets (WiSM-EA by default) and '
                     'print its length, the lower bound for its sequence and the gap.')
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument('--targets', metavar='FILE',
-                        help='target file: rows "x y" or "id x y" (comma or space separated, '
-                             '# comments, optional header)')
-    source.add_argument('--random', type=int, metavar='N',
-                        help="N random targets in the paper's square of side sqrt(N / density)")
-    parser.add_argument('--density', type=float, default=1.0,
-                        help='targets per square turning radius for --random (default 1.0)')
-    parser.add_argument('--seed', type=int, default=None,
-                        help='seed of the planner and of --random (default: random planner, '
-                             'instance seed 0)')
-    parser.add_argument('--instance-seed', type=int, default=None,
-                        help='seed of --random when it should differ from --seed')
+    _targets_arguments(parser, 'seed of the planner, and of --random unless --instance-seed '
+                               'is given (default: a random planner, instance seed 0)')
     parser.add_argument('--time-limit', type=float, default=5.0,
                         help='total budget in seconds, final headings included (default 5)')
     parser.add_argument('--turning-radius', type=float, default=1.0,
@@ -304,8 +304,7 @@ def plan_main(argv=None) -> int:
     interrupt = _Interrupt()
     try:
         with interrupt.installed():
-            seed = args.instance_seed if args.instance_seed is not None else (args.seed or 0)
-            points = _load_targets(args, seed)
+            points = _load_targets(args, _instance_seed(args))
             _check_outputs(args)
             if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
                 raise ValueError(f'--step must be a positive number of metres; got '
@@ -481,5 +480,18 @@ def train_main(argv=None) -> int:
     return 0
 
 
+COMMANDS = {'plan': plan_main, 'dtp': dtp_main, 'train': train_main}
+
+
+def main(argv=None) -> int:
+    """``python -m wism_planner.cli plan|dtp|train ...``: the three commands."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] not in COMMANDS:
+        print('usage: python -m wism_planner.cli {plan,dtp,train} ...  (the same as wism-plan, '
+              'wism-dtp and wism-train)', file=sys.stderr)
+        return 0 if argv[:1] in (['-h'], ['--help']) else 2
+    return COMMANDS[argv[0]](argv[1:])
+
+
 if __name__ == '__main__':
-    sys.exit(dtp_main())
+    sys.exit(main())
