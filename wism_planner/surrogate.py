@@ -47,6 +47,7 @@ import numpy as np
 
 from .dtp import check_points, check_sequence, leg_heading_cost
 from .dubins import check_turning_radius
+from .windows import canonical_window
 
 FEATURE_SETS = ('paper', 'canonical', 'invariant')
 TARGETS = ('cost', 'residual')
@@ -227,17 +228,7 @@ def _window_key(sequence, start, idx):
 def _canonical_key(idx, n):
     """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
     m = idx.shape[0]
-    # Canonical orientation: the lexicographically smaller of the window and its reverse.
-    for j in range(m):
-        a = idx[j]
-        b = idx[m - 1 - j]
-        if a != b:
-            if b < a:
-                for k in range(m // 2):
-                    t = idx[k]
-                    idx[k] = idx[m - 1 - k]
-                    idx[m - 1 - k] = t
-            break
+    canonical_window(idx)
     key = 0
     for j in range(m):
         key = key * n + idx[j]

@@ -23,6 +23,7 @@ bound on it when each C̄ is (eq. 10).  ``WindowedIris`` evaluates it with open 
 (the paper's WIRIS evaluator) and caches every window's cost.
 """
 
+import numba as nb
 import numpy as np
 
 from .dtp import check_points, check_sequence, solve_dtp
@@ -45,16 +46,33 @@ def windows(sequence, window_size: int = 3) -> np.ndarray:
     return seq[index]
 
 
-def window_key(window) -> tuple:
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def canonical_window(idx):
     """
-    Return the cache key of a window: the same for the window and its reverse.
+    Turn the window ``idx`` in place to the smaller (lexicographically) of it and its reverse.
 
     Reversing a Dubins path and turning every heading by pi gives a forward path of
-    the same length, so a window and its reverse have the same open-DTP cost.
+    the same length, so a window and its reverse have the same open-DTP cost and
+    share one cache entry (here and in the surrogate's table).
     """
-    forward = tuple(int(i) for i in window)
-    backward = forward[::-1]
-    return min(forward, backward)
+    m = idx.shape[0]
+    for j in range(m):
+        a = idx[j]
+        b = idx[m - 1 - j]
+        if a != b:
+            if b < a:
+                for k in range(m // 2):
+                    t = idx[k]
+                    idx[k] = idx[m - 1 - k]
+                    idx[m - 1 - k] = t
+            break
+
+
+def window_key(window) -> tuple:
+    """Return the cache key of a window: the same for the window and its reverse."""
+    idx = np.array(window, dtype=np.int64)
+    canonical_window(idx)
+    return tuple(int(i) for i in idx)
 
 
 def windowed_leg_sum(points, sequence, headings, turning_radius: float = 1.0,
