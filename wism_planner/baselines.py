@@ -30,9 +30,9 @@ import math
 import numpy as np
 
 from .budget import Deadline
-from .dtp import check_points
 from .dubins import check_turning_radius, dubins_lengths, TWO_PI
 from .etsp import solve_atsp
+from .validation import check_integer, check_points
 
 # SA's arc matrix: at most this many arcs (0.8 GB of float64), and at least this many
 # seconds per arc to build and hand it to LKH, or it is not attempted.
@@ -95,8 +95,7 @@ def sampled_tour(points, samples: int, turning_radius: float = 1.0, runs: int = 
     """
     pts = check_points(points)
     r = check_turning_radius(turning_radius)
-    if isinstance(samples, bool) or int(samples) != samples or samples < 1:
-        raise ValueError(f'samples must be a positive integer; got {samples!r}')
+    check_integer(samples, 'samples')
     n, k = len(pts), int(samples)
     if n < 2:
         raise ValueError('sampled_tour needs at least 2 points')

@@ -37,6 +37,8 @@ import numpy as np
 from .dubins import (_atan2, _mod2pi, _normalized_length, _wrap_pi, check_turning_radius,
                      dubins_length_kernel, sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
+from .validation import (check_integer, check_nonnegative_number, check_points,
+                         check_sequence)
 
 # An interval counts as at the resolution when its width is within this factor of it.
 _WIDTH_SLACK = 1.0 + 1e-9
@@ -59,8 +61,6 @@ _DIP_UNITS = 20
 _LOWER_BOUND_SECONDS_PER_UNIT = 1e-7
 # Sweeps over all headings per polish step size.
 _POLISH_SWEEPS = 3
-# Coordinates at or above this (m) would overflow squared distances.
-_MAX_COORDINATE = 1e150
 # Upper-bound candidates per location besides two per interval (bound, midpoint): the
 # lower bound's arrival and departure headings and the three leg headings.
 _FIXED_CANDIDATES = 5
@@ -439,50 +439,12 @@ def _lower_bound_headings(points, starts, widths, choice, closed, out_heads):
         out_heads[k, 0] = h2
 
 
-def check_points(points) -> np.ndarray:
-    """Return ``points`` as an (n, 2) float64 array; ValueError if empty or not finite."""
-    pts = np.asarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f'points must be an (n, 2) array of x, y; got shape {pts.shape}')
-    if pts.shape[0] == 0:
-        raise ValueError('points is empty: at least one location is needed')
-    finite = np.all(np.isfinite(pts), axis=1)
-    if not np.all(finite):
-        bad = int(np.flatnonzero(~finite)[0])
-        raise ValueError(f'points must be finite; point {bad} is {pts[bad].tolist()}')
-    huge = np.any(np.abs(pts) >= _MAX_COORDINATE, axis=1)
-    if np.any(huge):
-        # Squared distances of such coordinates overflow to inf.
-        bad = int(np.flatnonzero(huge)[0])
-        raise ValueError(f'points must lie within {_MAX_COORDINATE:g} m of the origin; point '
-                         f'{bad} is {pts[bad].tolist()}')
-    return pts
-
-
-def check_sequence(sequence, n: int) -> np.ndarray:
-    """Return ``sequence`` as int64; ValueError unless it is a permutation of range(n)."""
-    seq = np.asarray(sequence)
-    if seq.ndim != 1 or seq.shape[0] != n:
-        raise ValueError(f'sequence must list each of the {n} locations once; got shape '
-                         f'{seq.shape}')
-    # Floats are accepted when they are whole numbers (NaN compares unequal).
-    if seq.dtype.kind not in 'iuf' or not np.all(seq == np.round(seq)):
-        raise ValueError('sequence must hold integer indices')
-    seq = seq.astype(np.int64)
-    if not np.array_equal(np.sort(seq), np.arange(n)):
-        raise ValueError(f'sequence must be a permutation of range({n})')
-    return seq
-
-
 def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit):
     pts = check_points(points)
     seq = check_sequence(sequence, pts.shape[0])
     r = check_turning_radius(turning_radius)
-    if isinstance(k_max, bool) or int(k_max) != k_max or k_max < 1:
-        raise ValueError(f'k_max must be a positive integer; got {k_max!r}')
-    g = float(gap_tolerance)
-    if not (math.isfinite(g) and g >= 0.0):
-        raise ValueError(f'gap_tolerance must be a finite number >= 0; got {gap_tolerance!r}')
+    check_integer(k_max, 'k_max')
+    check_nonnegative_number(gap_tolerance, 'gap_tolerance')
     if time_limit is not None:
         t = float(time_limit)
         if not (t > 0.0) or math.isnan(t):

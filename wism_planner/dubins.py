@@ -28,6 +28,8 @@ import types
 import numba as nb
 import numpy as np
 
+from .validation import check_positive_number
+
 TWO_PI = 2.0 * math.pi
 
 #: Word codes, in the order the kernels return them.
@@ -401,14 +403,7 @@ def _as_configuration(config, name):
 
 def check_turning_radius(turning_radius) -> float:
     """Return ``turning_radius`` as a float; ValueError unless positive and finite."""
-    try:
-        r = float(turning_radius)
-    except (TypeError, ValueError):
-        r = math.nan
-    if not (math.isfinite(r) and r > 0.0):
-        raise ValueError(f'turning_radius must be a positive finite number; '
-                         f'got {turning_radius!r}')
-    return r
+    return check_positive_number(turning_radius, 'turning_radius')
 
 
 @dataclass(frozen=True)

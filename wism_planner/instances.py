@@ -25,6 +25,8 @@ import re
 
 import numpy as np
 
+from .validation import check_integer, check_positive_number
+
 
 def random_instance(n: int, density: float = 1.0, seed=None) -> np.ndarray:
     """
@@ -33,26 +35,10 @@ def random_instance(n: int, density: float = 1.0, seed=None) -> np.ndarray:
     This is the generator of the paper's benchmark (section VI): density is targets
     per square turning radius.  ``seed`` is anything ``np.random.default_rng`` takes.
     """
-    if isinstance(n, bool) or int(n) != n or n < 1:
-        raise ValueError(f'n must be a positive integer; got {n!r}')
-    density = float(density)
-    if not (math.isfinite(density) and density > 0.0):
-        raise ValueError(f'density must be a positive finite number; got {density!r}')
+    n = check_integer(n, 'n')
+    density = check_positive_number(density, 'density')
     side = math.sqrt(int(n) / density)
     return np.random.default_rng(seed).uniform(-side / 2, side / 2, (int(n), 2))
-
-
-def _positive_count(name, value):
-    if isinstance(value, bool) or int(value) != value or value < 1:
-        raise ValueError(f'{name} must be a positive integer; got {value!r}')
-    return int(value)
-
-
-def _positive_length(name, value):
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f'{name} must be a positive finite number; got {value!r}')
-    return value
 
 
 def clustered_instance(clusters: int, per_cluster: int, spacing: float = 0.01,
@@ -63,9 +49,9 @@ def clustered_instance(clusters: int, per_cluster: int, spacing: float = 0.01,
     The centres are a :func:`random_instance` of ``clusters`` at ``density``; each
     cluster's targets lie on a small random grid of pitch ``spacing`` (turning radii).
     """
-    clusters = _positive_count('clusters', clusters)
-    per_cluster = _positive_count('per_cluster', per_cluster)
-    spacing = _positive_length('spacing', spacing)
+    clusters = check_integer(clusters, 'clusters')
+    per_cluster = check_integer(per_cluster, 'per_cluster')
+    spacing = check_positive_number(spacing, 'spacing')
     rng = np.random.default_rng(seed)
     centres = random_instance(clusters, density, rng)
     side = math.ceil(math.sqrt(per_cluster))
@@ -76,8 +62,8 @@ def clustered_instance(clusters: int, per_cluster: int, spacing: float = 0.01,
 
 def collinear_instance(n: int, spacing: float = 0.01) -> np.ndarray:
     """Return ``n`` targets on the x axis, ``spacing`` turning radii apart."""
-    n = _positive_count('n', n)
-    spacing = _positive_length('spacing', spacing)
+    n = check_integer(n, 'n')
+    spacing = check_positive_number(spacing, 'spacing')
     return np.stack([np.arange(n) * spacing, np.zeros(n)], axis=1)
 
 
@@ -89,10 +75,10 @@ def survey_instance(rows: int, per_row: int, along: float = 0.3,
     Targets are ``along`` turning radii apart within a row and rows ``between`` apart,
     as a lawn-mower coverage pattern gives them.
     """
-    rows = _positive_count('rows', rows)
-    per_row = _positive_count('per_row', per_row)
-    along = _positive_length('along', along)
-    between = _positive_length('between', between)
+    rows = check_integer(rows, 'rows')
+    per_row = check_integer(per_row, 'per_row')
+    along = check_positive_number(along, 'along')
+    between = check_positive_number(between, 'between')
     y, x = np.divmod(np.arange(rows * per_row), per_row)
     return np.stack([x * along, y * between], axis=1).astype(np.float64)
 

@@ -34,10 +34,10 @@ import traceback
 
 import numpy as np
 
-from .dtp import check_points
 from .ea import EAParameters
 from .solver import (DEFAULT_METHOD, EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS,
                      warm_up)
+from .validation import check_points
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
 # planned): the final headings alone take about 6 ms per target.

@@ -49,12 +49,13 @@ import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline
-from .dtp import check_points, relative_gap, solve_dtp, tour_poses
+from .dtp import relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
 from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
+from .validation import check_integer, check_nonnegative_number, check_points
 from .windows import WindowedIris
 
 METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea', 'baseline',
@@ -233,19 +234,11 @@ def _check_time_limit(time_limit):
 
 def _positive_int(options, name, default):
     value = options.get(name, default)
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f'{name} must be a positive integer; got {value!r}')
-    return int(value)
+    return None if value is None else check_integer(value, name)
 
 
 def _nonnegative(options, name, default):
-    value = options.get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not \
-            (math.isfinite(value) and value >= 0):
-        raise ValueError(f'{name} must be a finite number >= 0; got {value!r}')
-    return float(value)
+    return check_nonnegative_number(options.get(name, default), name)
 
 
 def _merge_duplicates(points):

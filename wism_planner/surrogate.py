@@ -45,8 +45,9 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .dtp import check_points, check_sequence, leg_heading_cost
+from .dtp import leg_heading_cost
 from .dubins import check_turning_radius
+from .validation import check_integer, check_points, check_sequence
 from .windows import canonical_window
 
 FEATURE_SETS = ('paper', 'canonical', 'invariant')
@@ -530,8 +531,7 @@ class TourEstimator:
         if (self.model.window_size + 1) * math.log2(n) >= 62:
             raise ValueError(f'{n} locations are too many for windows of '
                              f'{self.model.window_size + 1} as cache keys')
-        if isinstance(cache_size, bool) or int(cache_size) != cache_size or cache_size < 1:
-            raise ValueError(f'cache_size must be a positive integer; got {cache_size!r}')
+        check_integer(cache_size, 'cache_size')
         # Buckets of two slots; the hash picks one of 2^bits buckets.
         bits = max(1, int(math.ceil(math.log2(int(cache_size)))) - 1)
         self.points = pts

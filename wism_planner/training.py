@@ -38,6 +38,7 @@ from .cluster import check_ray_address, import_ray, run_tasks
 from .dtp import solve_dtp
 from .progress import ProgressBar
 from .surrogate import FEATURE_SETS, SurrogateModel, TARGETS, window_features
+from .validation import check_integer
 
 #: Window point distributions: 'normal' is the paper's (coordinates i.i.d. N(0, 1));
 #: 'log-scale' draws each window's standard deviation log-uniformly in [0.1, 10], so
@@ -122,12 +123,6 @@ class ChunkFailure(RuntimeError):
     """Chunks that could not be labelled; the others are on disk (rerun to resume)."""
 
 
-def _check_positive_int(value, name):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f'{name} must be a positive integer; got {value!r}')
-    return int(value)
-
-
 def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str = 'normal',
                      window_size: int = 3, chunk_size: int = 2000, workers: int | None = None,
                      k_max: int = 1024, gap_tolerance: float = 1e-2,
@@ -148,19 +143,19 @@ def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str =
     :raises ChunkFailure: if chunks failed (their indices; the rest are written).
     """
     settings = {
-        'samples': _check_positive_int(samples, 'samples'),
-        'chunk_size': _check_positive_int(chunk_size, 'chunk_size'),
+        'samples': check_integer(samples, 'samples'),
+        'chunk_size': check_integer(chunk_size, 'chunk_size'),
         'seed': int(seed),
         'distribution': distribution,
-        'window_size': _check_positive_int(window_size, 'window_size'),
-        'k_max': _check_positive_int(k_max, 'k_max'),
+        'window_size': check_integer(window_size, 'window_size'),
+        'k_max': check_integer(k_max, 'k_max'),
         'gap_tolerance': float(gap_tolerance),
     }
     if distribution not in DISTRIBUTIONS:
         raise ValueError(f'distribution must be one of {DISTRIBUTIONS}; got {distribution!r}')
     if not (math.isfinite(settings['gap_tolerance']) and settings['gap_tolerance'] >= 0):
         raise ValueError(f'gap_tolerance must be a finite number >= 0; got {gap_tolerance!r}')
-    workers = os.cpu_count() or 1 if workers is None else _check_positive_int(workers, 'workers')
+    workers = os.cpu_count() or 1 if workers is None else check_integer(workers, 'workers')
     if ray_address is not None:
         check_ray_address(ray_address)
         import_ray()
@@ -283,10 +278,10 @@ def fit_model(datasets, *, features: str = 'invariant', target: str = 'residual'
         raise ValueError(f'features must be one of {FEATURE_SETS}; got {features!r}')
     if target not in TARGETS:
         raise ValueError(f'target must be one of {TARGETS}; got {target!r}')
-    hidden_sizes = tuple(_check_positive_int(h, 'hidden size') for h in hidden_sizes)
-    batch_size = _check_positive_int(batch_size, 'batch_size')
-    max_epochs = _check_positive_int(max_epochs, 'max_epochs')
-    patience = _check_positive_int(patience, 'patience')
+    hidden_sizes = tuple(check_integer(h, 'hidden size') for h in hidden_sizes)
+    batch_size = check_integer(batch_size, 'batch_size')
+    max_epochs = check_integer(max_epochs, 'max_epochs')
+    patience = check_integer(patience, 'patience')
     if not 0.0 < validation_fraction < 1.0:
         raise ValueError(f'validation_fraction must be in (0, 1); got {validation_fraction!r}')
     if not (learning_rate > 0.0 and math.isfinite(learning_rate)):
@@ -310,7 +305,7 @@ def fit_model(datasets, *, features: str = 'invariant', target: str = 'residual'
     y_std = float(y[train].std()) or 1.0
     torch.manual_seed(seed)
     if threads is not None:
-        torch.set_num_threads(_check_positive_int(threads, 'threads'))
+        torch.set_num_threads(check_integer(threads, 'threads'))
     xs = torch.from_numpy(((x - x_mean) / x_std).astype(np.float32))
     ys = torch.from_numpy(((y - y_mean) / y_std).astype(np.float32))
     x_train, y_train = xs[train], ys[train]

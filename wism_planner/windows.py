@@ -26,8 +26,9 @@ bound on it when each C̄ is (eq. 10).  ``WindowedIris`` evaluates it with open 
 import numba as nb
 import numpy as np
 
-from .dtp import check_points, check_sequence, solve_dtp
+from .dtp import solve_dtp
 from .dubins import check_turning_radius, dubins_length
+from .validation import check_integer, check_points, check_sequence
 
 
 def windows(sequence, window_size: int = 3) -> np.ndarray:
@@ -39,8 +40,7 @@ def windows(sequence, window_size: int = 3) -> np.ndarray:
     seq = np.asarray(sequence, dtype=np.int64)
     if seq.ndim != 1 or len(seq) < 2:
         raise ValueError('sequence must be 1-D with at least 2 locations')
-    if isinstance(window_size, bool) or int(window_size) != window_size or window_size < 1:
-        raise ValueError(f'window_size must be a positive integer; got {window_size!r}')
+    check_integer(window_size, 'window_size')
     n = len(seq)
     index = (np.arange(n)[:, None] + np.arange(int(window_size) + 1)[None, :]) % n
     return seq[index]
@@ -115,9 +115,7 @@ class WindowedIris:
         windows([0, 1], self.window_size)  # validates the window size
         self.k_max = k_max
         self.gap_tolerance = gap_tolerance
-        if isinstance(max_cached, bool) or int(max_cached) != max_cached or max_cached < 1:
-            raise ValueError(f'max_cached must be a positive integer; got {max_cached!r}')
-        self.max_cached = int(max_cached)
+        self.max_cached = check_integer(max_cached, 'max_cached')
         self._cache = {}
 
     def window_cost(self, window) -> tuple:
