@@ -45,6 +45,24 @@ def import_ray():
     return pytest.importorskip('ray', reason="Ray is not installed: pip install -e '.[ray]'")
 
 
+def leg_lengths(points, sequence, headings, turning_radius=1.0, closed=True) -> list:
+    """
+    Return the Dubins length of every leg, by the scalar dubins_length (checked by OMPL).
+
+    ``headings[i]`` is the heading at ``points[sequence[i]]``; the one tour-length oracle
+    of the tests (their sum is the tour's length).
+    """
+    import numpy as np
+
+    from wism_planner.dubins import dubins_length
+
+    ordered = np.asarray(points, dtype=float)[sequence]
+    n = len(ordered)
+    return [dubins_length((*ordered[i], headings[i]),
+                          (*ordered[(i + 1) % n], headings[(i + 1) % n]), turning_radius)
+            for i in (range(n) if closed else range(n - 1))]
+
+
 def dense_optimum(points, sequence, turning_radius, k, closed=True):
     """
     Return the best tour over k uniform headings per location (numpy DP, not IRIS).

@@ -20,20 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from support import dense_optimum
+from support import dense_optimum, leg_lengths
 from wism_planner.dtp import leg_heading_cost, leg_headings, solve_dtp
 from wism_planner.dubins import dubins_length
 
 GDIP_N10 = Path(__file__).resolve().parents[1] / 'test' / 'data' / 'gdip-n10.txt'
-
-
-def leg_lengths(points, sequence, headings, turning_radius, closed):
-    ordered = np.asarray(points)[sequence]
-    n = len(ordered)
-    legs = range(n) if closed else range(n - 1)
-    return [dubins_length((*ordered[i], headings[i]),
-                          (*ordered[(i + 1) % n], headings[(i + 1) % n]), turning_radius)
-            for i in legs]
 
 
 def instance(n, seed, density=1.0):

@@ -20,20 +20,12 @@ import time
 import numpy as np
 import pytest
 
-from support import dense_optimum
+from support import dense_optimum, leg_lengths
 from wism_planner.baselines import alternating_headings, sampled_tour, tour_length
 from wism_planner.dtp import solve_dtp
-from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
 from wism_planner.solver import METHODS, PHASES, plan_tour
-
-
-def closed_length(points, sequence, headings, radius=1.0):
-    pts = np.asarray(points)[sequence]
-    n = len(pts)
-    return sum(dubins_length((*pts[i], headings[i]), (*pts[(i + 1) % n], headings[(i + 1) % n]),
-                             radius) for i in range(n))
 
 
 @pytest.mark.parametrize('method', METHODS)
@@ -47,7 +39,7 @@ def test_every_method_returns_a_consistent_tour(method):
         options = {'samples': 4}
     tour = plan_tour(points, time_limit=30.0, method=method, seed=1, **options)
     assert tour.sequence[0] == 0 and sorted(tour.sequence) == list(range(12))
-    assert tour.cost == pytest.approx(closed_length(points, tour.sequence, tour.headings),
+    assert tour.cost == pytest.approx(sum(leg_lengths(points, tour.sequence, tour.headings)),
                                       rel=1e-9)
     if not math.isnan(tour.lower_bound):
         assert tour.lower_bound <= tour.cost + 1e-9
@@ -176,7 +168,7 @@ def test_progress_reports_the_incumbent_true_length():
     assert phases == sorted(phases) and events[-1].phase == 'final'
     assert all(b.evaluations >= a.evaluations for a, b in zip(events, events[1:]))
     # The length by the scalar Dubins formula (checked against OMPL in test_dubins).
-    length = closed_length(points, tour.sequence, tour.headings)
+    length = sum(leg_lengths(points, tour.sequence, tour.headings))
     assert costs[-1] == pytest.approx(length, rel=1e-9) == tour.cost
 
 
@@ -197,7 +189,7 @@ def test_baselines_order_as_in_the_paper():
     assert baseline <= aa
     seq, headings, length = sampled_tour(points, 8)
     assert sorted(seq) == list(range(15))
-    assert length == pytest.approx(closed_length(points, seq, headings), rel=1e-9)
+    assert length == pytest.approx(sum(leg_lengths(points, seq, headings)), rel=1e-9)
     assert length < aa
 
 

@@ -29,9 +29,8 @@ import time
 
 import numpy as np
 import pytest
-from support import child_processes
+from support import child_processes, leg_lengths
 
-from wism_planner.dubins import dubins_length
 from wism_planner.instances import (clustered_instance, collinear_instance, random_instance,
                                     survey_instance)
 from wism_planner.solver import METHOD_PHASES, METHODS, plan_tour, warm_up
@@ -56,18 +55,11 @@ def kernels():
         warm_up(method)
 
 
-def closed_length(points, tour, radius):
-    pts = np.asarray(points)[tour.sequence]
-    n = len(pts)
-    return sum(dubins_length((*pts[i], tour.headings[i]),
-                             (*pts[(i + 1) % n], tour.headings[(i + 1) % n]), radius)
-               for i in range(n))
-
-
 def check_tour(points, tour, radius=1.0):
     assert sorted(tour.sequence) == list(range(len(points))) and tour.sequence[0] == 0
     assert np.all(np.isfinite(tour.headings))
-    assert tour.cost == pytest.approx(closed_length(points, tour, radius), rel=1e-9, abs=1e-12)
+    length = sum(leg_lengths(points, tour.sequence, tour.headings, radius))
+    assert tour.cost == pytest.approx(length, rel=1e-9, abs=1e-12)
     if not math.isnan(tour.lower_bound):
         assert tour.lower_bound <= tour.cost * (1 + 1e-9) + 1e-12
 
