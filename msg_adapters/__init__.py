@@ -23,17 +23,21 @@ rclpy's generated message classes and with the rosbags Jazzy typestore alike.
 from .markers import MarkerTypes, rclpy_marker_types, tour_markers
 from .path import MessageTypes, poses_to_path, rclpy_message_types, waypoints_to_pose_array
 from .quaternion import quaternion_to_yaw, yaw_to_quaternion
+from .status import plan_status, rclpy_status_types, StatusTypes
 from .targets import polygon_to_points, pose_array_to_points
 
 __all__ = [
     'MarkerTypes',
     'MessageTypes',
+    'plan_status',
     'polygon_to_points',
     'pose_array_to_points',
     'poses_to_path',
     'quaternion_to_yaw',
     'rclpy_marker_types',
     'rclpy_message_types',
+    'rclpy_status_types',
+    'StatusTypes',
     'tour_markers',
     'waypoints_to_pose_array',
     'yaw_to_quaternion',

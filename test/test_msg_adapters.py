@@ -15,9 +15,10 @@
 
 import math
 
-from msg_adapters import (MarkerTypes, MessageTypes, polygon_to_points, pose_array_to_points,
-                          poses_to_path, quaternion_to_yaw, rclpy_marker_types,
-                          rclpy_message_types, tour_markers, waypoints_to_pose_array,
+from msg_adapters import (MarkerTypes, MessageTypes, plan_status, polygon_to_points,
+                          pose_array_to_points, poses_to_path, quaternion_to_yaw,
+                          rclpy_marker_types, rclpy_message_types, rclpy_status_types,
+                          StatusTypes, tour_markers, waypoints_to_pose_array,
                           yaw_to_quaternion)
 import numpy as np
 import pytest
@@ -43,6 +44,10 @@ MARKER_TYPES = MarkerTypes(
             format='', data=np.zeros(0, dtype=np.uint8)),
         'mesh_file': T['visualization_msgs/msg/MeshFile'](
             filename='', data=np.zeros(0, dtype=np.uint8))})
+
+
+STATUS_TYPES = StatusTypes(DiagnosticStatus=T['diagnostic_msgs/msg/DiagnosticStatus'],
+                           KeyValue=T['diagnostic_msgs/msg/KeyValue'])
 
 
 def header(frame_id='map', sec=12, nanosec=34):
@@ -204,3 +209,25 @@ def test_rclpy_generated_classes_build_and_read_the_same_messages():
     polygon = PolygonStamped(header=Header(frame_id='odom'))
     polygon.polygon.points = [Point32(x=1.5, y=-2.0, z=0.0)]
     np.testing.assert_array_equal(polygon_to_points(polygon)[0], [[1.5, -2.0]])
+
+
+@pytest.mark.parametrize('level, wire', [('ok', 0), ('warn', 1), ('error', 2)])
+def test_plan_status_survives_serialization(level, wire):
+    """Levels are Jazzy's DiagnosticStatus OK = 0, WARN = 1, ERROR = 2; values keep order."""
+    values = {'targets': '12', 'cost': '31.5', 'stop_reason': 'gap'}
+    msg = round_trip(plan_status(level, 'planned', values, 'wism_planner', STATUS_TYPES),
+                     'diagnostic_msgs/msg/DiagnosticStatus')
+    assert msg.level == wire and msg.name == 'wism_planner' and msg.message == 'planned'
+    assert [(kv.key, kv.value) for kv in msg.values] == list(values.items())
+    with pytest.raises(ValueError, match='level'):
+        plan_status('fatal', 'x', {}, 'n', STATUS_TYPES)
+
+
+def test_plan_status_from_rclpy_classes():
+    import_rclpy()
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    msg = plan_status('error', 'rejected: points is empty', {'targets': '0'}, 'wism_planner',
+                      rclpy_status_types())
+    assert msg.level == DiagnosticStatus.ERROR == b'\x02'
+    assert msg.values[0].key == 'targets' and msg.values[0].value == '0'

@@ -35,7 +35,8 @@ from support import child_processes, import_rclpy, private_domain_id
 
 rclpy = import_rclpy()
 
-from geometry_msgs.msg import Point32, PolygonStamped, Pose, PoseArray  # noqa: E402, I100
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402, I100
+from geometry_msgs.msg import Point32, PolygonStamped, Pose, PoseArray  # noqa: E402
 from msg_adapters import quaternion_to_yaw  # noqa: E402
 from nav_msgs.msg import Path  # noqa: E402
 from rcl_interfaces.msg import Log  # noqa: E402
@@ -78,7 +79,7 @@ class Probe:
     def subscribe(self) -> dict:
         """Subscribe to every output; returns the inbox of (arrival time, message) lists."""
         inbox = {name: [] for name in ('path', 'waypoints', 'markers', 'best_cost',
-                                       'best_estimate')}
+                                       'best_estimate', 'status')}
 
         def keep(name):
             return lambda msg: inbox[name].append((time.monotonic(), msg))
@@ -86,6 +87,7 @@ class Probe:
         self.node.create_subscription(Path, 'path', keep('path'), LATCHED)
         self.node.create_subscription(PoseArray, 'waypoints', keep('waypoints'), LATCHED)
         self.node.create_subscription(MarkerArray, 'markers', keep('markers'), LATCHED)
+        self.node.create_subscription(DiagnosticStatus, 'status', keep('status'), LATCHED)
         self.node.create_subscription(Float64, 'best_cost', keep('best_cost'), 10)
         self.node.create_subscription(Float64, 'best_estimate', keep('best_estimate'), 10)
         return inbox
@@ -257,6 +259,11 @@ def test_bad_input_is_logged_and_the_node_keeps_planning(ros):
     nan_set = [(0.0, 0.0), (1.0, 2.0), (math.nan, 1.0), (3.0, 3.0)]
     probe.publish(nan_set)
     assert probe.spin_until(lambda: probe.messages(Log.ERROR, 'point 2'), 10.0)
+    # A robot stack waiting on the status topic learns of both rejections.
+    assert probe.spin_until(lambda: len(probe.inbox['status']) >= 2, 10.0)
+    empty, nan = (msg for _, msg in probe.inbox['status'][:2])
+    assert empty.level == nan.level == DiagnosticStatus.ERROR
+    assert empty.message.startswith('rejected: ') and 'point 2' in nan.message
     # Duplicates: merged with a warning, both visited.
     duplicated = TARGETS + [TARGETS[2]]
     probe.publish(duplicated)
@@ -282,6 +289,18 @@ def test_bad_input_is_logged_and_the_node_keeps_planning(ros):
     probe.publish(TARGETS)
     _, path, waypoints = probe.next_path(4)
     assert_path_through(path, waypoints, TARGETS, 'map')
+
+    def last_status():
+        return {kv.key: kv.value for kv in probe.inbox['status'][-1][1].values}
+
+    assert probe.spin_until(lambda: last_status()['targets'] == str(len(TARGETS)), 5.0)
+    assert probe.inbox['status'][-1][1].message == 'planned'
+    values = last_status()
+    assert values['frame_id'] == 'map'
+    assert float(values['cost']) == pytest.approx(
+        closed_dubins_length(waypoints, planner.get_parameter('turning_radius').value),
+        rel=1e-6)
+    assert float(values['lower_bound']) <= float(values['cost'])
     assert not probe.messages(Log.FATAL)
 
 
@@ -321,6 +340,8 @@ def test_cancel_mid_run_publishes_nothing(ros):
     assert time.monotonic() - t0 < 1.0
     probe.spin_for(1.5)
     assert not probe.inbox['path'] and not probe.inbox['waypoints']
+    (_, status), = probe.inbox['status']
+    assert status.level == DiagnosticStatus.WARN and status.message == 'cancelled'
     result = probe.cancel()
     assert not result.success and result.message == 'nothing to cancel'
 

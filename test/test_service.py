@@ -34,6 +34,7 @@ class Recorder:
         self.results = []
         self.progress = []
         self.logs = []
+        self.statuses = []
         self.done = threading.Event()
 
     def on_result(self, request, tour, poses):
@@ -46,6 +47,9 @@ class Recorder:
     def on_log(self, level, message):
         self.logs.append((level, message))
 
+    def on_status(self, status):
+        self.statuses.append(status)
+
 
 @pytest.fixture
 def service():
@@ -55,7 +59,7 @@ def service():
         recorder = Recorder()
         svc = PlanningService(parameters, on_result=recorder.on_result,
                               on_progress=recorder.on_progress, on_log=recorder.on_log,
-                              warm_up=warm_up)
+                              on_status=recorder.on_status, warm_up=warm_up)
         svc.start()
         made.append(svc)
         return svc, recorder
@@ -158,6 +162,14 @@ def test_a_new_set_preempts_the_running_plan(service):
     assert t_result - t0 < 0.5 + 1.0
     assert svc.cancelled == 1
     assert any('cancelled' in m for _, m in recorder.logs)
+    preempted, planned = recorder.statuses
+    assert (preempted.level, preempted.message) == (
+        'warn', 'cancelled: preempted by a newer target set')
+    assert preempted.values['targets'] == '100'
+    assert planned.level == 'ok' and planned.message == 'planned'
+    assert float(planned.values['cost']) == tour.cost
+    assert planned.values['targets'] == '40' and planned.values['stop_reason'] == \
+        tour.stop_reason
 
 
 def test_many_rapid_requests_only_the_last_is_answered(service):
@@ -182,6 +194,8 @@ def test_cancel_stops_without_publishing(service):
     assert time.perf_counter() - t0 < 1.0
     assert recorder.results == []
     assert not svc.cancel()
+    (status,) = recorder.statuses
+    assert (status.level, status.message) == ('warn', 'cancelled')
 
 
 def test_bad_input_is_rejected_once_and_the_service_keeps_working(service):
@@ -193,8 +207,13 @@ def test_bad_input_is_rejected_once_and_the_service_keeps_working(service):
     assert 'point 2' in svc.submit(bad, 'map')
     errors = [m for level, m in recorder.logs if level == 'error']
     assert len(errors) == 2
+    assert [s.level for s in recorder.statuses] == ['error', 'error']
+    assert recorder.statuses[1].message.startswith('rejected: ') and \
+        'point 2' in recorder.statuses[1].message
     svc.submit(random_instance(6, 1.0, seed=7), 'map')
     assert recorder.done.wait(30.0)
+    wait_idle(svc)
+    assert recorder.statuses[-1].level == 'ok'
 
 
 def test_duplicates_are_merged_with_a_warning_and_small_sets_are_exact(service):

@@ -21,7 +21,9 @@ parameters, converts messages with :mod:`msg_adapters` and publishes what the
 service reports.  Subscribes ``targets`` (geometry_msgs/PoseArray) and
 ``targets_polygon`` (geometry_msgs/PolygonStamped); publishes ``path``
 (nav_msgs/Path), ``waypoints`` (geometry_msgs/PoseArray) and ``markers``
-(visualization_msgs/MarkerArray), all latched, ``best_cost`` (std_msgs/Float64: the
+(visualization_msgs/MarkerArray) and ``status`` (diagnostic_msgs/DiagnosticStatus: how
+the last request ended: planned, cancelled or rejected, with its figures), all latched,
+``best_cost`` (std_msgs/Float64: the
 true length of the best tour so far, non-increasing, last the published path's) and
 ``best_estimate`` (std_msgs/Float64: the EA's surrogate estimate); serves
 ``~/cancel`` (std_srvs/Trigger).
@@ -30,10 +32,11 @@ true length of the best tour so far, non-increasing, last the published path's) 
 import math
 
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PolygonStamped, PoseArray
-from msg_adapters import (polygon_to_points, pose_array_to_points, poses_to_path,
-                          rclpy_marker_types, rclpy_message_types, tour_markers,
-                          waypoints_to_pose_array)
+from msg_adapters import (plan_status, polygon_to_points, pose_array_to_points, poses_to_path,
+                          rclpy_marker_types, rclpy_message_types, rclpy_status_types,
+                          tour_markers, waypoints_to_pose_array)
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
@@ -81,6 +84,7 @@ class WismPlannerNode(Node):
         super().__init__('wism_planner', **kwargs)
         self._types = rclpy_message_types()
         self._marker_types = rclpy_marker_types()
+        self._status_types = rclpy_status_types()
         values = {}
         for name, spec in PARAMETERS.items():
             value = self.declare_parameter(name, spec.default, _descriptor(name, spec)).value
@@ -93,8 +97,10 @@ class WismPlannerNode(Node):
         self._markers_publisher = self.create_publisher(MarkerArray, 'markers', LATCHED)
         self._cost_publisher = self.create_publisher(Float64, 'best_cost', 10)
         self._estimate_publisher = self.create_publisher(Float64, 'best_estimate', 10)
+        self._status_publisher = self.create_publisher(DiagnosticStatus, 'status', LATCHED)
         self._service = PlanningService(values, on_result=self._publish_tour,
-                                        on_progress=self._publish_cost, on_log=self._log)
+                                        on_progress=self._publish_cost, on_log=self._log,
+                                        on_status=self._publish_status)
         self.add_pre_set_parameters_callback(self._integers_to_doubles)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -175,6 +181,12 @@ class WismPlannerNode(Node):
             ordered, tour.headings, poses, header, self._marker_types,
             size=tour.turning_radius))
         self._cost_publisher.publish(Float64(data=float(tour.cost)))
+
+    def _publish_status(self, status):
+        if not self.context.ok():
+            return
+        self._status_publisher.publish(plan_status(status.level, status.message, status.values,
+                                                   self.get_name(), self._status_types))
 
     def _log(self, level, message):
         # One call line per severity: rclpy raises when a line logs at two.

@@ -149,6 +149,23 @@ class PlanRequest:
                 tuple(sorted(self.parameters.items())))
 
 
+@dataclass(frozen=True)
+class PlanStatus:
+    """
+    How one request ended: what a robot stack can wait on.
+
+    ``level`` is 'ok' (planned), 'warn' (planned with warnings, or cancelled) or 'error'
+    (rejected, or failed); ``message`` starts with 'planned', 'cancelled', 'rejected:'
+    or 'failed:'; ``values`` maps names (targets, cost, lower_bound, gap, elapsed,
+    stop_reason, method, frame_id) to their values as text (numbers as Python writes
+    floats: they read back exactly).
+    """
+
+    level: str
+    message: str
+    values: dict
+
+
 class PlanningService:
     """
     Plans target sets on one worker thread; the newest request preempts the others.
@@ -161,17 +178,21 @@ class PlanningService:
         second (the final cost comes with the result).
     :param on_log: called as ``on_log(level, message)``, level 'info', 'warning' or
         'error'.
+    :param on_status: called as ``on_status(status)`` with a :class:`PlanStatus` for
+        every request that ends: planned (after ``on_result``), cancelled, preempted
+        (cancelled), rejected or failed.
     :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
         before the first real request (which waits for it, queued; its budget starts
         when planning can start).
     """
 
     def __init__(self, parameters: dict | None = None, *, on_result=None, on_progress=None,
-                 on_log=None, warm_up: bool = True):
+                 on_log=None, on_status=None, warm_up: bool = True):
         self._parameters = check_parameters(parameters or {})
         self._on_result = on_result or (lambda request, tour, poses: None)
         self._on_progress = on_progress or (lambda request, event: None)
         self._on_log = on_log or (lambda level, message: None)
+        self._on_status = on_status or (lambda status: None)
         self._warm_up = warm_up
         self._lock = threading.Condition()
         self._pending = None
@@ -237,15 +258,16 @@ class PlanningService:
 
         Rejected sets (empty, NaN/inf) are logged once and change nothing.
         """
+        frame = frame_id or self._parameters['frame_id']
         try:
             pts = check_points(points)
         except ValueError as error:
             self._log('error', f'target set rejected: {error}')
+            self._status('error', f'rejected: {error}', frame_id=frame)
             return f'rejected: {error}'
         with self._lock:
             if self._stopping:
                 return 'rejected: shutting down'
-            frame = frame_id or self._parameters['frame_id']
             request = PlanRequest(points=pts.copy(), frame_id=frame,
                                   parameters=dict(self._parameters),
                                   received=time.perf_counter())
@@ -270,9 +292,12 @@ class PlanningService:
         """
         with self._lock:
             had = self._current is not None or self._pending is not None
-            self._pending = None
+            dropped, self._pending = self._pending, None
             if self._current is not None:
                 self._cancel.set()
+        if dropped is not None:
+            self._status('warn', 'cancelled before planning', targets=len(dropped.points),
+                         frame_id=dropped.frame_id)
         return had
 
     def shutdown(self, timeout: float = 5.0) -> None:
@@ -284,6 +309,13 @@ class PlanningService:
             self._lock.notify_all()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout)
+
+    def _status(self, level, message, **values):
+        """Pass a PlanStatus to on_status; a raising callback is logged."""
+        try:
+            self._on_status(PlanStatus(level, message, {k: str(v) for k, v in values.items()}))
+        except Exception:  # noqa: B902 - a failed publish must not stop planning
+            self._log('error', 'publishing the status failed:\n' + traceback.format_exc())
 
     def _log(self, level, message):
         """Pass a log line to on_log; a raising callback only costs its message."""
@@ -316,8 +348,10 @@ class PlanningService:
                 self._cancel.clear()
             try:
                 self._plan(request)
-            except Exception:  # noqa: B902 - log and keep serving
+            except Exception as error:  # noqa: B902 - log and keep serving
                 self._log('error', 'planning failed unexpectedly:\n' + traceback.format_exc())
+                self._status('error', f'failed: {type(error).__name__}: {error}',
+                             targets=len(request.points), frame_id=request.frame_id)
                 with self._lock:
                     self._last_key = None
             finally:
@@ -370,6 +404,7 @@ class PlanningService:
                              **options)
         except ValueError as error:
             self._log('error', f'target set rejected: {error}')
+            self._status('error', f'rejected: {error}', targets=n, frame_id=request.frame_id)
             return
         for duplicate, kept in tour.merged:
             self._log('warning', f'target {duplicate} duplicates target {kept}; they are '
@@ -381,18 +416,27 @@ class PlanningService:
             # Decided under the lock cancel() takes: either it came first and nothing is
             # delivered, or this run is no longer current and cancel() answers False.
             cancelled = self._cancel.is_set()
+            preempted = self._pending is not None
             if not cancelled:
                 self._current = None
+        elapsed = time.perf_counter() - request.received
+        values = {'targets': n, 'frame_id': request.frame_id, 'method': p['method'],
+                  'elapsed': f'{elapsed:.3f}'}
         if cancelled:
             self.cancelled += 1
-            self._log('info', f'plan for {n} targets cancelled after '
-                      f'{time.perf_counter() - request.received:.2f} s')
+            self._log('info', f'plan for {n} targets cancelled after {elapsed:.2f} s')
+            self._status('warn', 'cancelled: preempted by a newer target set' if preempted
+                         else 'cancelled', **values)
             return
         self.completed += 1
         try:
             self._on_result(request, tour, poses)
         except Exception:  # noqa: B902 - a failed publish must not stop planning
             self._log('error', 'publishing the tour failed:\n' + traceback.format_exc())
+        self._status('warn' if tour.warnings else 'ok',
+                     'planned' + (f' ({len(tour.warnings)} warnings)' if tour.warnings else ''),
+                     **values, cost=tour.cost, lower_bound=tour.lower_bound, gap=tour.gap,
+                     stop_reason=tour.stop_reason)
         bound = 'no lower bound' if math.isnan(tour.lower_bound) else \
             f'lower bound {tour.lower_bound:.3f} m, gap {100 * tour.gap:.2f} %'
         self._log('info', f'planned {n} targets: cost {tour.cost:.3f} m, {bound}, '
