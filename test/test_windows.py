@@ -20,7 +20,23 @@ from support import dense_optimum
 from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.instances import random_instance
-from wism_planner.windows import window_key, windowed_leg_sum, WindowedIris, windows
+from wism_planner.windows import window_key, WindowedIris, windows
+
+
+def windowed_leg_sum(points, sequence, headings, turning_radius=1.0, window_size=3):
+    """
+    Return (1/w) x the leg lengths inside every window, for fixed headings (eq:exact).
+
+    Each leg lies in w windows, so this is the closed tour's length when windows() is
+    right.
+    """
+    heading_of = dict(zip(np.asarray(sequence).tolist(), np.asarray(headings).tolist()))
+    total = 0.0
+    for window in windows(sequence, window_size):
+        for a, b in zip(window[:-1], window[1:]):
+            total += dubins_length((*points[a], heading_of[a]), (*points[b], heading_of[b]),
+                                   turning_radius)
+    return total / window_size
 
 
 def test_windows_are_cyclic():

@@ -27,7 +27,7 @@ import numba as nb
 import numpy as np
 
 from .dtp import solve_dtp
-from .dubins import check_turning_radius, dubins_length
+from .dubins import check_turning_radius
 from .validation import check_integer, check_points, check_sequence
 
 
@@ -73,27 +73,6 @@ def window_key(window) -> tuple:
     idx = np.array(window, dtype=np.int64)
     canonical_window(idx)
     return tuple(int(i) for i in idx)
-
-
-def windowed_leg_sum(points, sequence, headings, turning_radius: float = 1.0,
-                     window_size: int = 3) -> float:
-    """
-    Return (1/w) Σ_i of the leg lengths inside window i, for fixed headings.
-
-    The tex's eq:exact: the exact cost split into windows.
-
-    ``headings[i]`` is the heading at ``points[sequence[i]]``.  Every leg lies in w
-    windows, so this equals the closed tour length with those headings.
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    seq = np.asarray(sequence, dtype=np.int64)
-    heading_of = dict(zip(seq.tolist(), np.asarray(headings, dtype=np.float64).tolist()))
-    total = 0.0
-    for window in windows(seq, window_size):
-        for a, b in zip(window[:-1], window[1:]):
-            total += dubins_length((*pts[a], heading_of[a]), (*pts[b], heading_of[b]),
-                                   turning_radius)
-    return total / window_size
 
 
 class WindowedIris:
