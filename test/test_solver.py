@@ -220,21 +220,21 @@ def test_paper_timing_runs_the_ea_for_the_whole_limit_then_iris_to_the_gap():
     """The paper's protocol: the limit is the EA's, the final IRIS runs to its tolerance."""
     points = random_instance(30, 1.0, seed=10)
     tour = plan_tour(points, time_limit=0.5, method='wism-ea', seed=1, paper_timing=True,
-                     final_gap_tolerance=0.02)
+                     gap_tolerance=0.02)
     assert tour.elapsed >= 0.5 and tour.gap <= 0.02
     with pytest.raises(ValueError, match='paper_timing'):
         plan_tour(points, time_limit=0.5, method='wism-ea', paper_timing='yes')
 
 
 @pytest.mark.parametrize('tolerance', [0.0, 0.05])
-def test_final_gap_tolerance_bounds_the_gap(tolerance):
+def test_gap_tolerance_bounds_the_final_gap(tolerance):
     points = random_instance(20, 1.0, seed=11)
     tour = plan_tour(points, time_limit=20.0, method='baseline', k_max=256,
-                     final_gap_tolerance=tolerance)
+                     gap_tolerance=tolerance)
     assert tour.gap <= max(tolerance, 0.0) or tour.stop_reason == 'k_max'
     assert tour.lower_bound <= dense_optimum(points, tour.sequence, 1.0, 180) + 1e-9
-    with pytest.raises(ValueError, match='final_gap_tolerance'):
-        plan_tour(points, time_limit=1.0, method='baseline', final_gap_tolerance=-0.1)
+    with pytest.raises(ValueError, match='gap_tolerance'):
+        plan_tour(points, time_limit=1.0, method='baseline', gap_tolerance=-0.1)
 
 
 def test_a_tiny_cache_gives_the_same_run():

@@ -72,11 +72,11 @@ METHOD_PHASES = {
     'baseline': ('construct', 'lkh', 'final'), 'aa': (), 'sa': (),
 }
 _EA_OPTIONS = {'population_size', 'tournament_size', 'mutation_probability', 'elite_size',
-               'k_max', 'final_gap_tolerance', 'max_generations', 'max_evaluations',
+               'k_max', 'gap_tolerance', 'max_generations', 'max_evaluations',
                'paper_timing', 'model', 'cache_size', 'fitness_k_max'}
 _OPTIONS = {
     **dict.fromkeys(EA_METHODS, _EA_OPTIONS),
-    'baseline': {'k_max', 'final_gap_tolerance'}, 'aa': set(), 'sa': {'samples'},
+    'baseline': {'k_max', 'gap_tolerance'}, 'aa': set(), 'sa': {'samples'},
 }
 # Seconds of final IRIS reserved per target when the budget is shared with the EA; the
 # reserve is capped at a quarter of the budget (IRIS is anytime).
@@ -303,7 +303,9 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     finish within the budget is cut short, and ``tour.warnings`` says so.
 
     :param points: (n, 2) target positions in metres, n >= 1.
-    :param time_limit: total wall-clock budget in seconds, final IRIS included.
+    :param time_limit: total wall-clock budget in seconds, final IRIS included; required
+        (an anytime search has no natural end, unlike ``solve_dtp``, whose optional
+        limit only cuts a refinement that ends at ``k_max``).
     :param turning_radius: minimum turning radius in metres.
     :param method: one of :data:`METHODS`.
     :param seed: int for reproducible runs, None for fresh randomness.
@@ -314,7 +316,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     :param method_options: EA settings (``population_size``, ``tournament_size``,
         ``mutation_probability``, ``elite_size``, ``max_generations``,
         ``max_evaluations``, ``model``, ``cache_size``, ``fitness_k_max``,
-        ``paper_timing``), the final IRIS (``k_max``, ``final_gap_tolerance``) and
+        ``paper_timing``), the final IRIS (``k_max``, ``gap_tolerance``) and
         ``samples`` for ``'sa'``.
     :raises ValueError: on empty or non-finite points (naming the index), unknown
         methods or options and invalid values.
@@ -370,8 +372,8 @@ class _Run:
         self.on_progress = on_progress
         self.options = options
         self.k_max = _positive_int(options, 'k_max', 1024)
-        self.final_gap = _nonnegative(options, 'final_gap_tolerance', 1e-3)
-        self.parameters = {'k_max': self.k_max, 'final_gap_tolerance': self.final_gap}
+        self.final_gap = _nonnegative(options, 'gap_tolerance', 1e-3)
+        self.parameters = {'k_max': self.k_max, 'gap_tolerance': self.final_gap}
         self.sequence = self.headings = None
         self.cost = math.inf
         self.lower_bound = math.nan
