@@ -13,6 +13,7 @@
 # limitations under the License.
 
 
+import json
 import math
 import threading
 import time
@@ -22,6 +23,7 @@ import pytest
 
 from support import dense_optimum, leg_lengths
 from wism_planner.baselines import alternating_headings, sampled_tour, tour_length
+from wism_planner.budget import StopReason
 from wism_planner.dtp import solve_dtp
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
@@ -257,3 +259,34 @@ def test_fitness_k_max_sets_the_windowed_iris_resolution():
     assert runs[0].estimate != runs[1].estimate
     with pytest.raises(ValueError, match='fitness_k_max'):
         plan_tour(points, time_limit=1.0, method='wiris-ea', fitness_k_max=0)
+
+
+@pytest.mark.parametrize('method, options, search', [
+    ('awism-ea', {'max_generations': 5}, StopReason.GENERATIONS),
+    ('wism-ea', {'max_evaluations': 2000}, StopReason.EVALUATIONS),
+    ('baseline', {}, None),
+    ('aa', {}, StopReason.DONE),
+])
+def test_stop_reasons_are_named_per_phase(method, options, search):
+    """The search's and the final IRIS's reasons apart; the run's follows the documented rule."""
+    points = random_instance(20, 1.0, seed=14)
+    tour = plan_tour(points, time_limit=30.0, method=method, seed=1, **options)
+    assert tour.search_stop_reason == search
+    if method == 'aa':
+        assert tour.final_stop_reason is None and tour.stop_reason == StopReason.DONE
+    else:
+        assert tour.final_stop_reason in (StopReason.GAP, StopReason.K_MAX)
+        assert tour.stop_reason == (search or tour.final_stop_reason)
+    record = json.loads(json.dumps(tour.to_dict()))
+    assert record['stop_reason'] == str(tour.stop_reason) == tour.stop_reason.value
+    assert plan_tour([[1.0, 2.0]], time_limit=1.0).stop_reason == StopReason.EXACT
+
+
+def test_a_cut_run_says_time_limit_or_cancelled():
+    points = random_instance(200, 1.0, seed=15)
+    tour = plan_tour(points, time_limit=0.3, method='awism-ea', seed=1)
+    assert tour.stop_reason == StopReason.TIME_LIMIT
+    assert tour.search_stop_reason in (StopReason.TIME_LIMIT, None)
+    cancelled = plan_tour(points, time_limit=30.0, method='awism-ea', seed=1,
+                          should_stop=lambda: True)
+    assert cancelled.stop_reason == StopReason.CANCELLED

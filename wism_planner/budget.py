@@ -22,6 +22,7 @@ clock itself, and phases that must leave time to later ones work on a
 :meth:`Deadline.share` of what remains.
 """
 
+from enum import Enum
 import math
 import time
 
@@ -82,3 +83,26 @@ class Deadline:
         child = Deadline(None, _parent=self)
         child.end = min(self.end, float(end))
         return child
+
+
+class StopReason(str, Enum):
+    """
+    Why a search or an IRIS run ended (a ``str``: compares equal to its value).
+
+    ``EXACT``: one target, nothing to search.  ``DONE``: the method finished its own
+    work (``'aa'``, ``'sa'``).  ``GAP``, ``K_MAX``: IRIS reached ``gap_tolerance`` or
+    ``k_max``.  ``GENERATIONS``, ``EVALUATIONS``: the EA's caps.  ``TIME_LIMIT``: the
+    budget ran out.  ``CANCELLED``: ``should_stop`` turned True.
+    """
+
+    EXACT = 'exact'
+    DONE = 'done'
+    GAP = 'gap'
+    K_MAX = 'k_max'
+    GENERATIONS = 'generations'
+    EVALUATIONS = 'evaluations'
+    TIME_LIMIT = 'time_limit'
+    CANCELLED = 'cancelled'
+
+    def __str__(self) -> str:
+        return self.value

@@ -34,6 +34,7 @@ import time
 import numba as nb
 import numpy as np
 
+from .budget import StopReason
 from .dubins import (_atan2, _mod2pi, _normalized_length, _wrap_pi, check_turning_radius,
                      dubins_length_kernel, sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
@@ -90,7 +91,7 @@ class DTPSolution:
     resolution: int
     iterations: int
     elapsed: float
-    stop_reason: str
+    stop_reason: StopReason
 
     def summary(self) -> str:
         """One line with the cost, lower bound and gap."""
@@ -583,7 +584,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     n = pts.shape[0]
     closed = bool(closed)
     if n == 1:
-        return _solution(seq, np.zeros(1), 0.0, 0.0, closed, r, 1, 1, 1, 0, t0, 'exact')
+        return _solution(seq, np.zeros(1), 0.0, 0.0, closed, r, 1, 1, 1, 0, t0,
+                         StopReason.EXACT)
     unit = np.ascontiguousarray(pts[seq] / r)
     state = _IrisState(unit, closed)
     lower = 0.0
@@ -602,7 +604,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     upper_bounds = 0
     seconds_per_step = _LOWER_BOUND_SECONDS_PER_UNIT
     resolution = min(4, int(k_max))
-    stop_reason = 'k_max'
+    stop_reason = StopReason.K_MAX
     while True:
         out_of_time = False
         while True:
@@ -631,7 +633,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
                 time.perf_counter() + growth * seconds_per_unit * work >= deadline)):
             # A feasible tour exists: another upper bound (a dynamic program over every
             # interval and a polish, ~0.6 s at n = 5000) would overrun the budget.
-            stop_reason = 'cancelled' if cancelled else 'time_limit'
+            stop_reason = StopReason.CANCELLED if cancelled else StopReason.TIME_LIMIT
             break
         started = time.perf_counter()
         cost, headings = state.upper_bound(best_headings)
@@ -644,13 +646,13 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
             best_cost, best_headings = cost, headings
         gap = relative_gap(best_cost, lower)
         if out_of_time:
-            stop_reason = 'cancelled' if cancelled else 'time_limit'
+            stop_reason = StopReason.CANCELLED if cancelled else StopReason.TIME_LIMIT
             break
         if gap <= gap_tolerance:
-            stop_reason = 'gap'
+            stop_reason = StopReason.GAP
             break
         if resolution >= k_max:
-            stop_reason = 'k_max'
+            stop_reason = StopReason.K_MAX
             break
         resolution = min(2 * resolution, int(k_max))
     return _solution(seq, best_headings, best_cost * r, min(lower, best_cost) * r, closed, r,

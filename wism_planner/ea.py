@@ -32,6 +32,7 @@ import time
 import numba as nb
 import numpy as np
 
+from .budget import StopReason
 from .surrogate import sequence_estimate
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -236,7 +237,7 @@ class EAResult:
     generations: int
     evaluations: int
     elapsed: float
-    stop_reason: str
+    stop_reason: StopReason
     final_population: np.ndarray
     final_fitness: np.ndarray
 
@@ -327,7 +328,7 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     best_value = np.array([fitness[first]])
     generations = 0
     chunk = 1
-    stop_reason = 'generations'
+    stop_reason = StopReason.GENERATIONS
 
     def report():
         if on_progress is not None:
@@ -337,16 +338,16 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     report()
     while True:
         if should_stop is not None and should_stop():
-            stop_reason = 'cancelled'
+            stop_reason = StopReason.CANCELLED
             break
         if deadline is not None and time.perf_counter() >= deadline:
-            stop_reason = 'time_limit'
+            stop_reason = StopReason.TIME_LIMIT
             break
         if max_generations is not None and generations >= max_generations:
-            stop_reason = 'generations'
+            stop_reason = StopReason.GENERATIONS
             break
         if max_evaluations is not None and evaluations >= max_evaluations:
-            stop_reason = 'evaluations'
+            stop_reason = StopReason.EVALUATIONS
             break
         if inject is not None:
             extra = inject()

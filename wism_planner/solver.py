@@ -48,7 +48,7 @@ import time
 import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
-from .budget import Deadline
+from .budget import Deadline, StopReason
 from .dtp import relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
@@ -134,10 +134,14 @@ class Tour:
     sequence (NaN where the method gives none); ``estimate`` is the best surrogate
     (or fitness) value of the EA, NaN for the other methods.  Duplicated targets are
     visited together; ``merged`` lists (duplicate, kept) index pairs.  ``warnings``
-    names the phases the budget cut short; ``stop_reason`` says why the run ended:
-    ``'exact'`` (one target), ``'time_limit'``, ``'cancelled'``,
-    ``'generations'`` or ``'evaluations'`` (EA caps), ``'gap'`` or ``'k_max'`` (the
-    final IRIS finished) and ``'done'`` (``'aa'``, ``'sa'``).
+    names the phases the budget cut short.  Stop reasons are
+    :class:`~wism_planner.budget.StopReason` values (``str``): ``search_stop_reason``
+    is the search's (the EA's ``GENERATIONS``, ``EVALUATIONS``, ``TIME_LIMIT`` or
+    ``CANCELLED``; ``DONE`` for ``'aa'`` and ``'sa'``; None without a search),
+    ``final_stop_reason`` the final IRIS's (``GAP``, ``K_MAX``, ``TIME_LIMIT``,
+    ``CANCELLED``; None without one) and ``stop_reason`` the run's: ``CANCELLED`` or
+    ``TIME_LIMIT`` if either cut it, else the search's, else the final IRIS's, and
+    ``EXACT`` for one target.
     """
 
     points: np.ndarray
@@ -153,10 +157,12 @@ class Tour:
     method: str
     turning_radius: float
     time_limit: float
-    stop_reason: str
+    stop_reason: StopReason
     parameters: dict = field(default_factory=dict)
     merged: tuple = ()
     warnings: tuple = ()
+    search_stop_reason: StopReason | None = None
+    final_stop_reason: StopReason | None = None
 
     def sample(self, step: float) -> np.ndarray:
         """
@@ -208,7 +214,8 @@ class Tour:
             'elapsed': self.elapsed, 'method': self.method,
             'turning_radius': self.turning_radius, 'time_limit': self.time_limit,
             'generations': self.generations, 'evaluations': self.evaluations,
-            'stop_reason': self.stop_reason,
+            'stop_reason': self.stop_reason, 'search_stop_reason': self.search_stop_reason,
+            'final_stop_reason': self.final_stop_reason,
             'parameters': {k: v for k, v in self.parameters.items()
                            if isinstance(v, (int, float, str, bool, type(None)))},
             'merged': [list(pair) for pair in self.merged],
@@ -353,7 +360,8 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
                 generations=int(run.generations), elapsed=time.perf_counter() - t0,
                 method=method, turning_radius=r, time_limit=limit,
                 stop_reason=run.stop_reason, parameters=run.parameters, merged=merged,
-                warnings=tuple(run.warnings))
+                warnings=tuple(run.warnings), search_stop_reason=run.search_reason,
+                final_stop_reason=run.final_reason)
 
 
 class _Run:
@@ -380,7 +388,8 @@ class _Run:
         self.phase = 'construct'
         self.estimate = math.nan
         self.generations = self.evaluations = 0
-        self.stop_reason = 'done'
+        self.stop_reason = StopReason.DONE
+        self.search_reason = self.final_reason = None
         self.warnings = []
         self._lkh = None
         self.pick = None
@@ -418,9 +427,9 @@ class _Run:
     def cut(self, what):
         """Record that ``what`` did not finish: time ran out, or the caller cancelled."""
         if self.deadline.cancelled():
-            self.stop_reason = 'cancelled'
+            self.stop_reason = StopReason.CANCELLED
         else:
-            self.stop_reason = 'time_limit'
+            self.stop_reason = StopReason.TIME_LIMIT
             self.warnings.append(f'{what} did not finish within time_limit = '
                                  f'{self.deadline.end - self.deadline.start:g} s')
 
@@ -511,6 +520,7 @@ class _Run:
                              should_stop=self.deadline.cancelled,
                              initial_headings=self.inherited_headings(sequence))
         self.offer(sequence, solution.headings, solution.lower_bound)
+        self.final_reason = solution.stop_reason
         return solution.stop_reason
 
     def solve(self, method, seed):
@@ -543,6 +553,7 @@ class _Run:
             self.sequence, self.headings = sequence, headings
             self.cost = tour_length(self.points, sequence, headings, self.r)
             self.lower_bound = math.nan
+            self.search_reason = StopReason.DONE
             return
         if method == 'sa':
             samples = _positive_int(self.options, 'samples', 8)
@@ -550,12 +561,14 @@ class _Run:
             result = sampled_tour(self.points, samples, self.r, deadline=self.deadline)
             if result is None:
                 self.cut(f'sa with {samples} samples')
+                self.search_reason = self.stop_reason
                 # The incumbent is returned: the time left improves its headings.
                 if not self.deadline.cancelled():
                     self.final()
             else:
                 self.sequence, self.headings, self.cost = result
                 self.lower_bound = math.nan
+                self.search_reason = StopReason.DONE
             return
         if method == 'baseline':
             # C_r's denominator: IRIS on LKH's Euclidean tour (the incumbent, if shorter,
@@ -564,11 +577,11 @@ class _Run:
         else:
             self.evolve(method, seed, reserve)
         reason = self.final(unbounded=self.parameters.get('paper_timing', False))
-        if self.stop_reason == 'done':
+        if self.stop_reason == StopReason.DONE:
             # No search ran (baseline, or awism-ea on a large set): the final IRIS's reason.
             self.stop_reason = reason
-        elif reason == 'cancelled':
-            self.stop_reason = 'cancelled'
+        elif reason == StopReason.CANCELLED:
+            self.stop_reason = StopReason.CANCELLED
 
     def counted(self) -> bool:
         """Whether an EA cap bounds the run: then its phases do not depend on timing."""
@@ -595,7 +608,7 @@ class _Run:
                                max_evaluations=max_evaluations)
         evaluator = self._fitness(method)
         if self.deadline.cancelled():
-            self.stop_reason = 'cancelled'
+            self.stop_reason = self.search_reason = StopReason.CANCELLED
             return
         ea_end = self.deadline.end if paper_timing else self.deadline.end - reserve
         improved = lkh = None
@@ -677,8 +690,8 @@ class _Run:
         self.close()
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
-        self.stop_reason = result.stop_reason
-        if result.stop_reason != 'cancelled':
+        self.stop_reason = self.search_reason = result.stop_reason
+        if result.stop_reason != StopReason.CANCELLED:
             # The EA's best goes to the final IRIS only if its own fitness ranks it
             # ahead of the incumbent (a random start may not have got there in time).
             if 'surrogate' in evaluator:
