@@ -23,7 +23,6 @@ each solved in closed form.  Lengths are in metres.
 
 from dataclasses import dataclass
 import math
-import types
 
 import numba as nb
 import numpy as np
@@ -46,7 +45,17 @@ _WORD_STEERING = np.array(
 _LOOP_EPS = 1e-9
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
+    """
+    Numba's inline cost model for the formula set: inline only into the batch kernel.
+
+    LLVM vectorises the batch kernel's loop only when no call is left in its body;
+    everywhere else a plain call compiles in a fraction of the time.
+    """
+    return caller_info.func_id.func_name == 'dubins_lengths_kernel'
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
 def _mod2pi(x):
     y = x - TWO_PI * np.floor(x / TWO_PI)
     return 0.0 if y > TWO_PI - _LOOP_EPS else y
@@ -83,7 +92,7 @@ _PIO2_HI = 1.57079632673412561417e+00
 _PIO2_LO = 6.07710050650619224932e-11
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
 def _atan2(y, x):
     # Written with selects only: on random headings every branch here would mispredict.
     ax = abs(x)
@@ -108,14 +117,14 @@ def _atan2(y, x):
     return -r if y < 0.0 else r
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
 def _acos(c):
     # (1 - c)(1 + c) keeps precision near |c| = 1; clamped to the domain.
     c = min(max(c, -1.0), 1.0)
     return _atan2(math.sqrt((1.0 - c) * (1.0 + c)), c)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
 def _sincos(x):
     k = np.floor(x * (2.0 / math.pi) + 0.5)
     r = (x - k * _PIO2_HI) - k * _PIO2_LO
@@ -136,90 +145,15 @@ def _sincos(x):
     return (-s1 if flip else s1), (-c1 if flip else c1)
 
 
-def _shortest_word_length(alpha, beta, d):
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
+def _words(alpha, beta, d):
     """
-    Length of the shortest word for unit radius, without branches.
+    Segment lengths (t, p, q) of the six words for unit radius, in the order of WORDS.
 
-    Same inputs and result as ``_normalized_words(...)[0]``; every word is evaluated
-    and invalid ones count as infinite, which is faster than skipping them.
-    """
-    # With coincident points the chord direction is arbitrary: measure from the start
-    # heading, or the atan2(0, 0) direction below creates a phantom loop.
-    beta = beta - alpha if d <= 0.0 else beta
-    alpha = 0.0 if d <= 0.0 else alpha
-    sa, ca = _sincos(alpha)
-    sb, cb = _sincos(beta)
-    cab = ca * cb + sa * sb
-    dd = d * d
-    # The squared straight segments add dd last to a difference that cancels exactly for
-    # aligned headings, so chords below 1e-8 radii keep their length (2 + dd rounds it off).
-    th_lsl = _atan2(cb - ca, d + sa - sb)
-    th_rsr = _atan2(ca - cb, d - sa + sb)
-    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sa - sb)
-    lsl = _mod2pi(th_lsl - alpha) + math.sqrt(max(p2, 0.0)) + _mod2pi(beta - th_lsl)
-    best = lsl if p2 >= 0.0 else np.inf
-    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sb - sa)
-    rsr = _mod2pi(alpha - th_rsr) + math.sqrt(max(p2, 0.0)) + _mod2pi(th_rsr - beta)
-    best = rsr if (p2 >= 0.0 and rsr < best) else best
-    p2 = dd + (2.0 * cab - 2.0) + 2.0 * d * (sa + sb)
-    p = math.sqrt(max(p2, 0.0))
-    th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, p)
-    lsr = _mod2pi(th - alpha) + p + _mod2pi(th - beta)
-    best = lsr if (p2 >= 0.0 and lsr < best) else best
-    p2 = dd + (2.0 * cab - 2.0) - 2.0 * d * (sa + sb)
-    p = math.sqrt(max(p2, 0.0))
-    th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, p)
-    rsl = _mod2pi(alpha - th) + p + _mod2pi(beta - th)
-    best = rsl if (p2 >= 0.0 and rsl < best) else best
-    # CCC words (valid for d < 4 only); the middle arc is 2*pi - acos(c), in [pi, 2*pi]:
-    # wrapping it would turn the full loop of c = 1 into a zero-length word.
-    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-    p = TWO_PI - _acos(c)
-    t = _mod2pi(alpha - th_rsr + 0.5 * p)
-    rlr = t + p + _mod2pi(alpha - beta - t + p)
-    best = rlr if (abs(c) <= 1.0 and rlr < best) else best
-    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-    p = TWO_PI - _acos(c)
-    t = _mod2pi(-alpha + th_lsl + 0.5 * p)
-    lrl = t + p + _mod2pi(beta - alpha - t + p)
-    return lrl if (abs(c) <= 1.0 and lrl < best) else best
-
-
-_normalized_length = nb.njit(cache=True, nogil=True, error_model='numpy')(_shortest_word_length)
-
-
-def _inlined(func, helpers):
-    """
-    Compile ``func`` for numba-level inlining, with ``helpers`` inlined into it too.
-
-    LLVM vectorises a loop over contiguous arrays only when no call is left in its
-    body, but inlining at numba level costs seconds of compile time per copy, so only
-    the batch kernel uses this variant; everything else calls the plain kernels.
-    """
-    # Not cached: these are only ever inlined (the caller's cache holds the result), and
-    # their cache entries would collide with the plain kernels of the same name.
-    names = {}
-    for name in helpers:
-        helper = globals()[name]
-        names[name] = nb.njit(nogil=True, error_model='numpy', inline='always')(helper.py_func)
-    rebound = types.FunctionType(func.__code__, {**func.__globals__, **names}, func.__name__)
-    return nb.njit(nogil=True, error_model='numpy', inline='always')(rebound)
-
-
-_normalized_length_inline = _inlined(_shortest_word_length,
-                                     ('_mod2pi', '_atan2', '_sincos', '_acos'))
-_atan2_inline = nb.njit(nogil=True, error_model='numpy', inline='always')(_atan2.py_func)
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def _normalized_words(alpha, beta, d):
-    """
-    Shortest word for unit radius.
-
-    ``alpha`` and ``beta`` are the start and end headings relative to the chord,
-    ``d`` the chord length divided by the radius.  Returns (length, word, t, p, q)
-    with the three segment lengths in units of the radius.  Words whose straight or
-    middle segment alone exceeds the best length so far are skipped.
+    ``alpha`` and ``beta`` are the start and end headings relative to the chord, ``d``
+    the chord length divided by the radius.  A word that does not exist has t = inf.
+    Every word is evaluated, without branches (selects only), so loops over many
+    configurations vectorise.  The one formula set of the module.
     """
     # With coincident points the chord direction is arbitrary: measure from the start
     # heading, or the atan2(0, 0) direction below creates a phantom loop.
@@ -229,70 +163,75 @@ def _normalized_words(alpha, beta, d):
     sb, cb = _sincos(beta)
     cab = ca * cb + sa * sb  # cos(alpha - beta)
     dd = d * d
-    best = np.inf
-    word = -1
-    bt = 0.0
-    bp = 0.0
-    bq = 0.0
-
-    # Shared directions: LRL reuses -th_lsl and RLR reuses th_rsr.
+    # The squared straight segments add dd last to a difference that cancels exactly for
+    # aligned headings, so chords below 1e-8 radii keep their length (2 + dd rounds it off).
     th_lsl = _atan2(cb - ca, d + sa - sb)
     th_rsr = _atan2(ca - cb, d - sa + sb)
-    # LSL
     p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sa - sb)
-    if p2 >= 0.0:
-        t = _mod2pi(th_lsl - alpha)
-        p = math.sqrt(p2)
-        q = _mod2pi(beta - th_lsl)
-        if t + p + q < best:
-            best, word, bt, bp, bq = t + p + q, 0, t, p, q
-    # RSR
+    lsl_t = _mod2pi(th_lsl - alpha) if p2 >= 0.0 else np.inf
+    lsl_p = math.sqrt(max(p2, 0.0))
+    lsl_q = _mod2pi(beta - th_lsl)
     p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sb - sa)
-    if p2 >= 0.0:
-        t = _mod2pi(alpha - th_rsr)
-        p = math.sqrt(p2)
-        q = _mod2pi(th_rsr - beta)
-        if t + p + q < best:
-            best, word, bt, bp, bq = t + p + q, 3, t, p, q
-    # LSR
+    rsr_t = _mod2pi(alpha - th_rsr) if p2 >= 0.0 else np.inf
+    rsr_p = math.sqrt(max(p2, 0.0))
+    rsr_q = _mod2pi(th_rsr - beta)
     p2 = dd + (2.0 * cab - 2.0) + 2.0 * d * (sa + sb)
-    if p2 >= 0.0 and p2 < best * best:
-        p = math.sqrt(p2)
-        th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, p)
-        t = _mod2pi(th - alpha)
-        q = _mod2pi(th - beta)
-        if t + p + q < best:
-            best, word, bt, bp, bq = t + p + q, 1, t, p, q
-    # RSL
+    lsr_p = math.sqrt(max(p2, 0.0))
+    th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, lsr_p)
+    lsr_t = _mod2pi(th - alpha) if p2 >= 0.0 else np.inf
+    lsr_q = _mod2pi(th - beta)
     p2 = dd + (2.0 * cab - 2.0) - 2.0 * d * (sa + sb)
-    if p2 >= 0.0 and p2 < best * best:
-        p = math.sqrt(p2)
-        th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, p)
-        t = _mod2pi(alpha - th)
-        q = _mod2pi(beta - th)
-        if t + p + q < best:
-            best, word, bt, bp, bq = t + p + q, 2, t, p, q
-    # The CCC words exist only for d < 4; the middle arc is 2*pi - acos(.), longer than pi.
-    if d < 4.0 and best > math.pi:
-        # RLR
-        c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-        if abs(c) <= 1.0:
-            p = TWO_PI - math.acos(c)
-            if p < best:
-                t = _mod2pi(alpha - th_rsr + 0.5 * p)
-                q = _mod2pi(alpha - beta - t + p)
-                if t + p + q < best:
-                    best, word, bt, bp, bq = t + p + q, 4, t, p, q
-        # LRL
-        c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-        if abs(c) <= 1.0:
-            p = TWO_PI - math.acos(c)
-            if p < best:
-                t = _mod2pi(-alpha + th_lsl + 0.5 * p)
-                q = _mod2pi(beta - alpha - t + p)
-                if t + p + q < best:
-                    best, word, bt, bp, bq = t + p + q, 5, t, p, q
-    return best, word, bt, bp, bq
+    rsl_p = math.sqrt(max(p2, 0.0))
+    th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, rsl_p)
+    rsl_t = _mod2pi(alpha - th) if p2 >= 0.0 else np.inf
+    rsl_q = _mod2pi(beta - th)
+    # CCC words (valid for d < 4 only); the middle arc is 2*pi - acos(c), in [pi, 2*pi]:
+    # wrapping it would turn the full loop of c = 1 into a zero-length word.
+    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    rlr_p = TWO_PI - _acos(c)
+    rlr_t = _mod2pi(alpha - th_rsr + 0.5 * rlr_p)
+    rlr_q = _mod2pi(alpha - beta - rlr_t + rlr_p)
+    rlr_t = rlr_t if abs(c) <= 1.0 else np.inf
+    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    lrl_p = TWO_PI - _acos(c)
+    lrl_t = _mod2pi(-alpha + th_lsl + 0.5 * lrl_p)
+    lrl_q = _mod2pi(beta - alpha - lrl_t + lrl_p)
+    lrl_t = lrl_t if abs(c) <= 1.0 else np.inf
+    return (lsl_t, lsl_p, lsl_q, lsr_t, lsr_p, lsr_q, rsl_t, rsl_p, rsl_q,
+            rsr_t, rsr_p, rsr_q, rlr_t, rlr_p, rlr_q, lrl_t, lrl_p, lrl_q)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
+def _shortest(w):
+    """Return the shortest word's length among the six of :func:`_words`."""
+    best = w[0] + w[1] + w[2]
+    for k in range(1, 6):
+        best = min(best, w[3 * k] + w[3 * k + 1] + w[3 * k + 2])
+    return best
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
+def _normalized_length(alpha, beta, d):
+    """Length of the shortest word for unit radius."""
+    return _shortest(_words(alpha, beta, d))
+
+
+# The order ties are broken in: LSL, RSR, LSR, RSL, RLR, LRL (indices into WORDS).
+_TIE_ORDER = (0, 3, 1, 2, 4, 5)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _normalized_words(alpha, beta, d):
+    """Return (length, word, t, p, q) of the shortest word for unit radius."""
+    w = _words(alpha, beta, d)
+    best = np.inf
+    word = -1
+    for k in _TIE_ORDER:
+        length = w[3 * k] + w[3 * k + 1] + w[3 * k + 2]
+        if length < best:
+            best = length
+            word = k
+    return best, word, w[3 * word], w[3 * word + 1], w[3 * word + 2]
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -332,9 +271,9 @@ def dubins_lengths_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius, out):
     for i in range(out.shape[0]):
         dx = x2[i] - x1[i]
         dy = y2[i] - y1[i]
-        phi = _atan2_inline(dy, dx)
+        phi = _atan2(dy, dx)
         d = math.sqrt(dx * dx + dy * dy) / turning_radius
-        out[i] = _normalized_length_inline(theta1[i] - phi, theta2[i] - phi, d) * turning_radius
+        out[i] = _normalized_length(theta1[i] - phi, theta2[i] - phi, d) * turning_radius
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
