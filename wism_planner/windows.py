@@ -46,7 +46,9 @@ def windows(sequence, window_size: int = 3) -> np.ndarray:
     return seq[index]
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+# Inlined into the surrogate's table, which calls it for every cached window: a call
+# there cost 20 % of the cached tour rate (140 k against 169 k tours/s at n = 100).
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def canonical_window(idx):
     """
     Turn the window ``idx`` in place to the smaller (lexicographically) of it and its reverse.
