@@ -15,8 +15,10 @@
 """flake8 with ament's configuration, as ``ros2 pkg create`` sets it up for colcon test."""
 
 from pathlib import Path
+import sys
 
 from ament_flake8.main import main_with_errors
+import flake8
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,6 +29,10 @@ PATHS = ['wism_planner', 'msg_adapters', 'test', 'benchmarks', 'launch', 'setup.
 @pytest.mark.flake8
 @pytest.mark.linter
 def test_flake8():
+    if sys.version_info >= (3, 12) and int(flake8.__version__.split('.')[0]) < 5:
+        # PyPI's ament-lint-flake8 0.14.4 pins flake8 4.0.1, which reads entry points
+        # with an API Python 3.12 removed; Jazzy's own ament_flake8 and Python 3.11 run it.
+        pytest.skip(f'flake8 {flake8.__version__} does not run on Python 3.12')
     rc, errors = main_with_errors(argv=[str(ROOT / p) for p in PATHS])
     assert rc == 0, \
         'Found %d code style errors / warnings:\n' % len(errors) + \
