@@ -338,6 +338,16 @@ def test_ctrl_c_keeps_the_best_tour_and_writes_the_outputs(tmp_path):
     assert (tmp_path / 'tour.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+def test_plot_history_draws_the_best_length_over_time(tmp_path, capsys):
+    out = tmp_path / 'history.png'
+    assert plan_main(['--random', '30', '--time-limit', '0.5', '--quiet', '--plot-history',
+                      str(out)]) == 0
+    assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert plan_main(['--random', '30', '--quiet', '--plot-history',
+                      str(tmp_path / 'h.txt')]) == 2
+    assert '--plot-history' in capsys.readouterr().err
+
+
 def test_both_commands_read_seeds_the_same_way(tmp_path):
     """--seed S (or --instance-seed S) gives both commands the same --random instance."""
     plan_out, dtp_out = tmp_path / 'plan.json', tmp_path / 'dtp.json'

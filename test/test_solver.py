@@ -27,7 +27,7 @@ from wism_planner.budget import StopReason
 from wism_planner.dtp import solve_dtp
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
-from wism_planner.solver import METHODS, PHASES, plan_tour
+from wism_planner.solver import METHODS, PHASES, plan_tour, TICK_SECONDS
 
 
 @pytest.mark.parametrize('method', METHODS)
@@ -290,3 +290,25 @@ def test_a_cut_run_says_time_limit_or_cancelled():
     cancelled = plan_tour(points, time_limit=30.0, method='awism-ea', seed=1,
                           should_stop=lambda: True)
     assert cancelled.stop_reason == StopReason.CANCELLED
+
+
+def test_heartbeats_keep_coming_while_nothing_improves():
+    """Ticks at most TICK_SECONDS apart carry the current best; history ends at the tour."""
+    points = random_instance(80, 1.0, seed=16)
+    events = []
+    tour = plan_tour(points, time_limit=1.5, seed=2,
+                     on_progress=lambda e: events.append((time.perf_counter(), e)))
+    ticks = [e for _, e in events if e.tick]
+    assert ticks
+    gaps = np.diff([t for t, _ in events])
+    # A hang guard with room for a shared machine: the promise is TICK_SECONDS.
+    assert gaps.max() < 0.5 and TICK_SECONDS == 0.1
+    best = math.inf
+    for _, event in events:
+        if event.tick:
+            assert event.best_cost == best
+        best = event.best_cost
+    times, lengths = np.array(tour.history).T
+    assert np.all(np.diff(times) >= 0) and np.all(np.diff(lengths) < 0)
+    assert lengths[-1] == tour.cost
+    assert set(lengths) <= {e.best_cost for _, e in events if not e.tick}

@@ -67,14 +67,16 @@ _PLOT_FORMATS = ('.png', '.pdf', '.svg', '.svgz', '.ps', '.eps', '.jpg', '.jpeg'
 
 def _check_outputs(args) -> None:
     """Raise ValueError for output paths that would fail only after planning."""
-    for flag, name in (('--plot', 'plot'), ('--json', 'json'), ('--csv-path', 'csv_path')):
+    for flag, name in (('--plot', 'plot'), ('--json', 'json'), ('--csv-path', 'csv_path'),
+                       ('--plot-history', 'plot_history')):
         value = getattr(args, name, None)
         if value is not None and Path(value).is_dir():
             raise ValueError(f'{flag} {value} is a folder; give a file name')
-    if getattr(args, 'plot', None) is not None and \
-            Path(args.plot).suffix.lower() not in _PLOT_FORMATS:
-        raise ValueError(f'--plot {args.plot}: the file name must end in one of '
-                         f'{", ".join(_PLOT_FORMATS)}')
+    for flag, name in (('--plot', 'plot'), ('--plot-history', 'plot_history')):
+        value = getattr(args, name, None)
+        if value is not None and Path(value).suffix.lower() not in _PLOT_FORMATS:
+            raise ValueError(f'{flag} {value}: the file name must end in one of '
+                             f'{", ".join(_PLOT_FORMATS)}')
 
 
 def _load_targets(args, seed):
@@ -272,6 +274,8 @@ def plan_parser() -> argparse.ArgumentParser:
     parser.add_argument('--json', metavar='OUT', help='write the tour as JSON')
     parser.add_argument('--plot', metavar='OUT.png', help='write a picture of the tour')
     parser.add_argument('--csv-path', metavar='OUT', help='write the sampled poses x,y,yaw')
+    parser.add_argument('--plot-history', metavar='OUT.png',
+                        help="write a picture of the best tour's length against time")
     parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
     return parser
 
@@ -354,6 +358,12 @@ def plan_main(argv=None) -> int:
                      f'cost {tour.cost:.2f} m{bound}')
             _write_atomically(args.plot, lambda temporary: plot_tour(
                 temporary, points, tour.sequence, tour.headings, tour.turning_radius, title))
+        if args.plot_history:
+            from .plotting import plot_history
+
+            _write_atomically(args.plot_history, lambda temporary: plot_history(
+                temporary, tour.history, f'{args.method}: {len(points)} targets, best tour '
+                f'over time', tour.lower_bound))
     except OSError as error:
         print(f'wism-plan: error: cannot write output: {error}', file=sys.stderr)
         return 2

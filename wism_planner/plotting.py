@@ -48,3 +48,28 @@ def plot_tour(path, points, sequence, headings, turning_radius: float, title: st
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_history(path, history, title: str, lower_bound: float = float('nan')) -> None:
+    """Write a picture of the best tour's true length (m) against time (s)."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    steps = np.asarray(history, dtype=np.float64).reshape(-1, 2)
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
+    if len(steps):
+        ax.step(steps[:, 0], steps[:, 1], where='post', color='tab:red',
+                label='best tour (true length)')
+        ax.plot(steps[:, 0], steps[:, 1], 'o', color='tab:red', ms=3)
+    if np.isfinite(lower_bound):
+        ax.axhline(lower_bound, color='gray', ls='--', lw=0.8,
+                   label='lower bound for the final sequence')
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('length [m]')
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

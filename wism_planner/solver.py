@@ -133,7 +133,8 @@ class Tour:
     metres and ``lower_bound`` a proven lower bound on the best tour for this
     sequence (NaN where the method gives none); ``estimate`` is the best surrogate
     (or fitness) value of the EA, NaN for the other methods.  Duplicated targets are
-    visited together; ``merged`` lists (duplicate, kept) index pairs.  ``warnings``
+    visited together; ``merged`` lists (duplicate, kept) index pairs; ``history`` the
+    (elapsed s, true length m) of every new incumbent, lengths falling.  ``warnings``
     names the phases the budget cut short.  Stop reasons are
     :class:`~wism_planner.budget.StopReason` values (``str``): ``search_stop_reason``
     is the search's (the EA's ``GENERATIONS``, ``EVALUATIONS``, ``TIME_LIMIT`` or
@@ -163,6 +164,7 @@ class Tour:
     warnings: tuple = ()
     search_stop_reason: StopReason | None = None
     final_stop_reason: StopReason | None = None
+    history: tuple = ()
 
     def sample(self, step: float) -> np.ndarray:
         """
@@ -220,6 +222,7 @@ class Tour:
                            if isinstance(v, (int, float, str, bool, type(None)))},
             'merged': [list(pair) for pair in self.merged],
             'warnings': list(self.warnings),
+            'history': [list(step) for step in self.history],
         }
         if step is not None:
             record['path'] = self.sample(step).tolist()
@@ -287,6 +290,9 @@ class PlanProgress:
     ``best_cost`` is the true length (m) of the best tour held so far (the
     incumbent; non-increasing, inf before the first), ``best_estimate`` the EA's best
     surrogate estimate (m; NaN outside the EA), ``phase`` one of :data:`PHASES`.
+    ``tick`` is False for a report of something new (a shorter tour, a better
+    estimate, a phase starting) and True for a heartbeat: at most every
+    :data:`TICK_SECONDS` while nothing changes, so a progress bar never freezes.
     """
 
     elapsed: float
@@ -295,6 +301,11 @@ class PlanProgress:
     best_estimate: float
     generation: int
     evaluations: int
+    tick: bool = False
+
+
+#: Seconds between heartbeat reports (``PlanProgress.tick``) while nothing improves.
+TICK_SECONDS = 0.1
 
 
 def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
@@ -342,8 +353,17 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     keep, merged = _merge_duplicates(pts)
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
-    run = _Run(pts[keep], r, Deadline(limit, should_stop, start=t0),
+    # Every phase polls the deadline's should_stop: the heartbeat rides on it.
+    ticking = {'run': None}
+
+    def poll():
+        if ticking['run'] is not None:
+            ticking['run'].tick()
+        return should_stop is not None and bool(should_stop())
+
+    run = _Run(pts[keep], r, Deadline(limit, poll, start=t0),
                None if method in ('aa', 'sa') else on_progress, method_options)
+    ticking['run'] = run
     try:
         run.solve(method, seed)
     finally:
@@ -361,7 +381,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
                 method=method, turning_radius=r, time_limit=limit,
                 stop_reason=run.stop_reason, parameters=run.parameters, merged=merged,
                 warnings=tuple(run.warnings), search_stop_reason=run.search_reason,
-                final_stop_reason=run.final_reason)
+                final_stop_reason=run.final_reason, history=tuple(run.history))
 
 
 class _Run:
@@ -391,19 +411,29 @@ class _Run:
         self.stop_reason = StopReason.DONE
         self.search_reason = self.final_reason = None
         self.warnings = []
+        # (elapsed s, true length m) at every new incumbent.
+        self.history = []
+        self._last_report = -math.inf
         self._lkh = None
         self.pick = None
 
     # The incumbent and progress.
 
-    def report(self, phase=None):
+    def report(self, phase=None, tick=False):
         if phase is not None:
             self.phase = phase
         if self.on_progress is not None:
+            self._last_report = time.perf_counter()
             self.on_progress(PlanProgress(
                 elapsed=self.deadline.elapsed(), phase=self.phase, best_cost=self.cost,
                 best_estimate=self.estimate, generation=self.generations,
-                evaluations=self.evaluations))
+                evaluations=self.evaluations, tick=tick))
+
+    def tick(self):
+        """Report a heartbeat if nothing was reported for TICK_SECONDS (once a tour exists)."""
+        if self.on_progress is not None and self.sequence is not None and \
+                time.perf_counter() - self._last_report >= TICK_SECONDS:
+            self.report(tick=True)
 
     def offer(self, sequence, headings, lower_bound=math.nan) -> bool:
         """Keep (sequence, headings) if it is shorter than the incumbent."""
@@ -421,6 +451,7 @@ class _Run:
         self.sequence = sequence.copy()
         self.headings = np.mod(np.asarray(headings, dtype=np.float64), 2.0 * math.pi)
         self.cost = cost
+        self.history.append((self.deadline.elapsed(), cost))
         self.report()
         return True
 
