@@ -83,7 +83,7 @@ def test_leg_heading_cost_is_the_best_tour_over_leg_headings(n, closed, scale, s
                                                                    choice[(i + 1) % n]]))
                    for i in legs)
                for choice in itertools.product(range(3), repeat=n))
-    cost = leg_heading_cost(points, closed, np.empty((n, 3)))
+    cost = leg_heading_cost(points, closed)
     assert cost == pytest.approx(best, rel=1e-12, abs=1e-12)
     assert cost >= solve_dtp(points, np.arange(n), closed=closed).lower_bound - 1e-9
 

@@ -329,44 +329,22 @@ def leg_headings(points, closed, out):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def leg_heading_cost(points, closed, candidates):
+def leg_heading_cost(points, closed):
     """
     Length (unit radius) of the shortest tour of ``points`` on :func:`leg_headings`.
 
     A feasible tour, so an upper bound on the DTP's optimum; near-straight runs of
-    close locations get their straight path.  ``candidates`` is (n, 3) scratch space,
-    left holding the leg headings.
+    close locations get their straight path.  The walk is IRIS's own, over three
+    candidate headings per location.
     """
     n = points.shape[0]
+    candidates = np.empty((n, 3))
     leg_headings(points, closed, candidates)
-    costs = np.empty(3)
-    following = np.empty(3)
-    best = np.inf
-    # An end of an open sequence has one heading, not three; a closed tour returns to
-    # the heading it starts from.
-    for start in range(3 if closed else 1):
-        costs[0] = 0.0
-        count = 1
-        for k in range(1, n + 1 if closed else n):
-            i = k - 1
-            j = k % n
-            dx = points[j, 0] - points[i, 0]
-            dy = points[j, 1] - points[i, 1]
-            phi = _atan2(dy, dx)
-            d = math.sqrt(dx * dx + dy * dy)
-            n_next = 1 if k == n or k == n - 1 and not closed else 3
-            for b in range(n_next):
-                beta = (candidates[0, start] if k == n else candidates[j, b]) - phi
-                following[b] = np.inf
-                for a in range(count):
-                    alpha = (candidates[0, start] if k == 1 else candidates[i, a]) - phi
-                    following[b] = min(following[b],
-                                       costs[a] + _normalized_length(alpha, beta, d))
-            for b in range(n_next):
-                costs[b] = following[b]
-            count = n_next
-        best = min(best, costs[0])
-    return best
+    counts = np.full(n, 3, dtype=np.int64)
+    offsets = _block_offsets(counts, closed)
+    weights = np.empty(offsets[-1])
+    _dubins_matrix(points, candidates, counts, closed, weights, offsets)
+    return _shortest_walk(weights, offsets, counts, counts, closed, np.zeros(n, np.int64))
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')

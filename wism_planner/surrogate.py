@@ -207,7 +207,7 @@ def _predict_window(pts, idx, model, work):
         for j in range(idx.shape[0]):
             window[j, 0] = pts[idx[j], 0]
             window[j, 1] = pts[idx[j], 1]
-        y = min(y, leg_heading_cost(window, False, np.empty((idx.shape[0], 3))))
+        y = min(y, leg_heading_cost(window, False))
     return y
 
 
