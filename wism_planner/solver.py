@@ -353,17 +353,8 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     keep, merged = _merge_duplicates(pts)
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
-    # Every phase polls the deadline's should_stop: the heartbeat rides on it.
-    ticking = {'run': None}
-
-    def poll():
-        if ticking['run'] is not None:
-            ticking['run'].tick()
-        return should_stop is not None and bool(should_stop())
-
-    run = _Run(pts[keep], r, Deadline(limit, poll, start=t0),
+    run = _Run(pts[keep], r, limit, should_stop, t0,
                None if method in ('aa', 'sa') else on_progress, method_options)
-    ticking['run'] = run
     try:
         run.solve(method, seed)
     finally:
@@ -392,11 +383,13 @@ class _Run:
     phases offer (sequence, headings) candidates and it keeps the shorter.
     """
 
-    def __init__(self, points, r, deadline, on_progress, options):
+    def __init__(self, points, r, time_limit, should_stop, start, on_progress, options):
         self.points = points
         self.r = r
         self.n = len(points)
-        self.deadline = deadline
+        self._should_stop = should_stop
+        # Every phase polls the deadline's cancel check: the heartbeat rides on it.
+        self.deadline = Deadline(time_limit, self._poll, start=start)
         self.on_progress = on_progress
         self.options = options
         self.k_max = _positive_int(options, 'k_max', 1024)
@@ -428,6 +421,10 @@ class _Run:
                 elapsed=self.deadline.elapsed(), phase=self.phase, best_cost=self.cost,
                 best_estimate=self.estimate, generation=self.generations,
                 evaluations=self.evaluations, tick=tick))
+
+    def _poll(self) -> bool:
+        self.tick()
+        return self._should_stop is not None and bool(self._should_stop())
 
     def tick(self):
         """Report a heartbeat if nothing was reported for TICK_SECONDS (once a tour exists)."""
