@@ -15,9 +15,9 @@
 """flake8 with ament's configuration, as ``ros2 pkg create`` sets it up for colcon test."""
 
 from pathlib import Path
+import subprocess
 import sys
 
-from ament_flake8.main import main_with_errors
 import flake8
 import pytest
 
@@ -33,7 +33,8 @@ def test_flake8():
         # PyPI's ament-lint-flake8 0.14.4 pins flake8 4.0.1, which reads entry points
         # with an API Python 3.12 removed; Jazzy's own ament_flake8 and Python 3.11 run it.
         pytest.skip(f'flake8 {flake8.__version__} does not run on Python 3.12')
-    rc, errors = main_with_errors(argv=[str(ROOT / p) for p in PATHS])
-    assert rc == 0, \
-        'Found %d code style errors / warnings:\n' % len(errors) + \
-        '\n'.join(errors)
+    # In a fresh interpreter: flake8 forks worker processes, and a fork of this process
+    # (threads left by earlier tests: numba, Ray, rclpy) can deadlock.
+    result = subprocess.run([sys.executable, '-m', 'ament_flake8.main', *PATHS], cwd=ROOT,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, 'Found code style errors / warnings:\n' + result.stdout
