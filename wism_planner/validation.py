@@ -17,9 +17,13 @@
 Argument checks shared by every entry point: each raises ValueError naming the argument.
 
 Integers must be integers (Python or numpy, not bool, not 2.0); numbers may be any real
-type numpy understands (float32 included) and are returned as float.
+type numpy understands (float32 included) and are returned as float.  A parameter
+object declares each option with :func:`option` (default, description, constraint);
+:func:`check_options` validates an instance against those declarations, and the node's
+parameters, the CLI's flags and the tests read the same declarations.
 """
 
+from dataclasses import dataclass, field, fields
 from numbers import Integral, Real
 
 import numpy as np
@@ -28,34 +32,143 @@ import numpy as np
 MAX_COORDINATE = 1e150
 
 
+@dataclass(frozen=True)
+class Interval:
+    """
+    Integers (``kind`` int) or finite numbers (``kind`` float) within [low, high].
+
+    ``None`` leaves a side unbounded; ``open_low`` excludes ``low`` itself;
+    ``optional`` also admits None (no value: "no cap").
+    """
+
+    kind: type
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+    optional: bool = False
+
+    def describe(self) -> str:
+        """Say what is accepted, as the error messages do."""
+        if self.kind is int:
+            if self.high is not None:
+                text = f'an integer in [{self.low}, {self.high}]'
+            elif self.low == 1:
+                text = 'a positive integer'
+            else:
+                text = f'an integer >= {self.low}'
+        elif self.high is not None:
+            text = f'a number in {"(" if self.open_low else "["}{self.low:g}, {self.high:g}]'
+        elif self.low == 0 and self.open_low:
+            text = 'a positive finite number'
+        elif self.low is not None:
+            text = f'a finite number {">" if self.open_low else ">="} {self.low:g}'
+        else:
+            text = 'a finite number'
+        return text + (' or None' if self.optional else '')
+
+    def check(self, value, name: str):
+        """Return ``value`` as int or float if accepted, else raise ValueError."""
+        if value is None and self.optional:
+            return None
+        if self.kind is int:
+            accepted = not isinstance(value, bool) and isinstance(value, Integral)
+            number = int(value) if accepted else None
+        else:
+            accepted = not isinstance(value, (bool, np.bool_)) and \
+                isinstance(value, (Real, np.floating, np.integer))
+            number = float(value) if accepted else None
+            accepted = accepted and bool(np.isfinite(number))
+        if accepted and self.low is not None:
+            accepted = number > self.low if self.open_low else number >= self.low
+        if accepted and self.high is not None:
+            accepted = number <= self.high
+        if not accepted:
+            raise ValueError(f'{name} must be {self.describe()}; got {value!r}')
+        return number
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of ``options`` (strings)."""
+
+    options: tuple
+
+    def describe(self) -> str:
+        """Say what is accepted."""
+        return 'one of ' + ', '.join(self.options)
+
+    def check(self, value, name: str):
+        """Return ``value`` if it is one of the options, else raise ValueError."""
+        if not isinstance(value, str) or value not in self.options:
+            raise ValueError(f'{name} must be {self.describe()}; got {value!r}')
+        return value
+
+
+@dataclass(frozen=True)
+class Flag:
+    """True or False (numpy booleans included)."""
+
+    def describe(self) -> str:
+        """Say what is accepted."""
+        return 'True or False'
+
+    def check(self, value, name: str):
+        """Return ``value`` as bool if it is a boolean, else raise ValueError."""
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f'{name} must be {self.describe()}; got {value!r}')
+        return bool(value)
+
+
+@dataclass(frozen=True)
+class Text:
+    """Any string."""
+
+    def describe(self) -> str:
+        """Say what is accepted."""
+        return 'a string'
+
+    def check(self, value, name: str):
+        """Return ``value`` if it is a string, else raise ValueError."""
+        if not isinstance(value, str):
+            raise ValueError(f'{name} must be {self.describe()}; got {value!r}')
+        return value
+
+
+def option(default, description: str, constraint=None, *, node: bool = True):
+    """
+    Declare one field of a parameter object: its default, description and constraint.
+
+    ``constraint`` (an :class:`Interval`, :class:`Choice`, :class:`Flag` or
+    :class:`Text`; None: checked by its user) validates every value; ``node`` False
+    keeps it off the ROS node's parameters (values no YAML file can hold, or options
+    that would break the node's time budget).
+    """
+    return field(default=default, metadata={'description': description,
+                                            'constraint': constraint, 'node': node})
+
+
+def check_options(instance) -> None:
+    """Validate and normalise every declared field of a frozen parameter object in place."""
+    for declared in fields(instance):
+        constraint = declared.metadata.get('constraint')
+        if constraint is not None:
+            value = constraint.check(getattr(instance, declared.name), declared.name)
+            object.__setattr__(instance, declared.name, value)
+
+
 def check_integer(value, name: str, minimum: int = 1) -> int:
     """Return ``value`` as int if it is an integer >= ``minimum``."""
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        wanted = 'a positive integer' if minimum == 1 else f'an integer >= {minimum}'
-        raise ValueError(f'{name} must be {wanted}; got {value!r}')
-    return int(value)
-
-
-def _real(value, name, wanted):
-    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
-        raise ValueError(f'{name} must be {wanted}; got {value!r}')
-    return float(value)
+    return Interval(int, minimum).check(value, name)
 
 
 def check_positive_number(value, name: str) -> float:
     """Return ``value`` as float if it is finite and > 0."""
-    number = _real(value, name, 'a positive finite number')
-    if not (np.isfinite(number) and number > 0.0):
-        raise ValueError(f'{name} must be a positive finite number; got {value!r}')
-    return number
+    return Interval(float, 0.0, open_low=True).check(value, name)
 
 
 def check_nonnegative_number(value, name: str) -> float:
     """Return ``value`` as float if it is finite and >= 0."""
-    number = _real(value, name, 'a finite number >= 0')
-    if not (np.isfinite(number) and number >= 0.0):
-        raise ValueError(f'{name} must be a finite number >= 0; got {value!r}')
-    return number
+    return Interval(float, 0.0).check(value, name)
 
 
 def check_points(points) -> np.ndarray:
