@@ -38,8 +38,7 @@ from .budget import StopReason
 from .dubins import (_atan2, _mod2pi, _normalized_length, _wrap_pi, check_turning_radius,
                      dubins_length_kernel, sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
-from .validation import (check_integer, check_nonnegative_number, check_points,
-                         check_sequence)
+from .validation import check_options, check_points, check_sequence, Interval, option
 
 # An interval counts as at the resolution when its width is within this factor of it.
 _WIDTH_SLACK = 1.0 + 1e-9
@@ -418,17 +417,31 @@ def _lower_bound_headings(points, starts, widths, choice, closed, out_heads):
         out_heads[k, 0] = h2
 
 
+@dataclass(frozen=True)
+class IrisParameters:
+    """When IRIS stops refining: the finest resolution and the gap that is good enough."""
+
+    k_max: int = option(1024, 'Finest heading resolution of IRIS (intervals per circle)',
+                        Interval(int, 1, 1 << 20))
+    gap_tolerance: float = option(
+        1e-3, 'IRIS stops once (cost - lower bound) / cost is at most this; 0 refines to '
+        'k_max', Interval(float, 0.0, 1.0))
+
+    def __post_init__(self):
+        check_options(self)
+
+
+# A time limit of solve_dtp: seconds, or None for none.
+_TIME_LIMIT = Interval(float, 0.0, open_low=True, optional=True)
+
+
 def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit):
     pts = check_points(points)
     seq = check_sequence(sequence, pts.shape[0])
     r = check_turning_radius(turning_radius)
-    check_integer(k_max, 'k_max')
-    check_nonnegative_number(gap_tolerance, 'gap_tolerance')
-    if time_limit is not None:
-        t = float(time_limit)
-        if not (t > 0.0) or math.isnan(t):
-            raise ValueError(f'time_limit must be positive or None; got {time_limit!r}')
-    return pts, seq, r
+    parameters = IrisParameters(k_max=k_max, gap_tolerance=gap_tolerance)
+    _TIME_LIMIT.check(time_limit, 'time_limit')
+    return pts, seq, r, parameters
 
 
 class _IrisState:
@@ -534,7 +547,8 @@ class _IrisState:
 
 
 def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = True,
-              k_max: int = 1024, gap_tolerance: float = 1e-3,
+              k_max: int = IrisParameters.k_max,
+              gap_tolerance: float = IrisParameters.gap_tolerance,
               time_limit: float | None = None, should_stop=None,
               initial_headings=None) -> DTPSolution:
     """
@@ -557,7 +571,9 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         range(n) or an invalid parameter.
     """
     t0 = time.perf_counter()
-    pts, seq, r = _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit)
+    pts, seq, r, parameters = _validate(points, sequence, turning_radius, k_max, gap_tolerance,
+                                        time_limit)
+    k_max, gap_tolerance = parameters.k_max, parameters.gap_tolerance
     deadline = None if time_limit is None else t0 + float(time_limit)
     n = pts.shape[0]
     closed = bool(closed)

@@ -34,6 +34,7 @@ import numpy as np
 
 from .budget import StopReason
 from .surrogate import sequence_estimate
+from .validation import check_options, Interval, option
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -50,32 +51,24 @@ _CHUNK_SECONDS = 0.005
 
 @dataclass(frozen=True)
 class EAParameters:
-    """The EA's settings (the paper's defaults)."""
+    """The EA's settings (Algorithm 1; defaults: the paper's)."""
 
-    population_size: int = 100
-    tournament_size: int = 3
-    mutation_probability: float = 0.8
-    elite_size: int = 20
+    population_size: int = option(100, 'EA population size N', Interval(int, 2, 100000))
+    tournament_size: int = option(3, 'EA tournament size t (<= population_size)',
+                                  Interval(int, 1, 100000))
+    mutation_probability: float = option(
+        0.8, 'EA probability of mutation instead of crossover p_m', Interval(float, 0.0, 1.0))
+    elite_size: int = option(20, 'EA elite size e (< population_size)',
+                             Interval(int, 0, 99999))
 
     def __post_init__(self):
-        for name in ('population_size', 'tournament_size', 'elite_size'):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ValueError(f'{name} must be an integer; got {value!r}')
-        if self.population_size < 2:
-            raise ValueError(f'population_size must be >= 2; got {self.population_size}')
-        if not 1 <= self.tournament_size <= self.population_size:
+        check_options(self)
+        if self.tournament_size > self.population_size:
             raise ValueError(f'tournament_size must be in [1, population_size = '
                              f'{self.population_size}]; got {self.tournament_size}')
-        if not 0 <= self.elite_size < self.population_size:
+        if self.elite_size >= self.population_size:
             raise ValueError(f'elite_size must be in [0, population_size = '
                              f'{self.population_size}); got {self.elite_size}')
-        p = self.mutation_probability
-        # numpy scalars (np.float32(0.5)) are numbers too.
-        number = isinstance(p, (int, float, np.integer, np.floating)) and \
-            not isinstance(p, (bool, np.bool_))
-        if not number or not 0.0 <= p <= 1.0:
-            raise ValueError(f'mutation_probability must be a number in [0, 1]; got {p!r}')
 
 
 @nb.njit(cache=True, nogil=True)

@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from .cluster import check_ray_address, import_ray, run_tasks
-from .dtp import solve_dtp
+from .dtp import IrisParameters, solve_dtp
 from .progress import ProgressBar
 from .surrogate import FEATURE_SETS, SurrogateModel, TARGETS, window_features
 from .validation import check_integer
@@ -46,6 +46,8 @@ from .validation import check_integer
 DISTRIBUTIONS = ('normal', 'log-scale')
 _LOG_SCALE_RANGE = (0.1, 10.0)
 _META_FILE = 'dataset.json'
+# Training labels: open IRIS to a 1 % gap (the labels' own lower bounds are kept).
+LABEL_IRIS = IrisParameters(k_max=1024, gap_tolerance=1e-2)
 _DATASET_KEYS = ('samples', 'chunk_size', 'seed', 'distribution', 'window_size', 'k_max',
                  'gap_tolerance')
 
@@ -62,8 +64,9 @@ def sample_windows(rng: np.random.Generator, count: int, distribution: str = 'no
     return points
 
 
-def label_windows(windows_xy, k_max: int = 1024,
-                  gap_tolerance: float = 1e-2) -> tuple[np.ndarray, np.ndarray]:
+def label_windows(windows_xy, k_max: int = LABEL_IRIS.k_max,
+                  gap_tolerance: float = LABEL_IRIS.gap_tolerance
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """Return (open-DTP cost, lower bound) of each window (unit turning radius), by IRIS."""
     windows_xy = np.asarray(windows_xy, dtype=np.float64)
     order = np.arange(windows_xy.shape[1])
@@ -125,8 +128,9 @@ class ChunkFailure(RuntimeError):
 
 def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str = 'normal',
                      window_size: int = 3, chunk_size: int = 2000, workers: int | None = None,
-                     k_max: int = 1024, gap_tolerance: float = 1e-2,
-                     progress: bool = True, ray_address: str | None = None) -> dict:
+                     k_max: int = LABEL_IRIS.k_max,
+                     gap_tolerance: float = LABEL_IRIS.gap_tolerance, progress: bool = True,
+                     ray_address: str | None = None) -> dict:
     """
     Write ``samples`` labelled windows to ``folder`` (created), resuming an earlier run.
 
@@ -142,19 +146,18 @@ def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str =
     :raises ImportError: if ``ray_address`` is given and Ray is not installed.
     :raises ChunkFailure: if chunks failed (their indices; the rest are written).
     """
+    labels = IrisParameters(k_max=k_max, gap_tolerance=gap_tolerance)
     settings = {
         'samples': check_integer(samples, 'samples'),
         'chunk_size': check_integer(chunk_size, 'chunk_size'),
         'seed': int(seed),
         'distribution': distribution,
         'window_size': check_integer(window_size, 'window_size'),
-        'k_max': check_integer(k_max, 'k_max'),
-        'gap_tolerance': float(gap_tolerance),
+        'k_max': labels.k_max,
+        'gap_tolerance': labels.gap_tolerance,
     }
     if distribution not in DISTRIBUTIONS:
         raise ValueError(f'distribution must be one of {DISTRIBUTIONS}; got {distribution!r}')
-    if not (math.isfinite(settings['gap_tolerance']) and settings['gap_tolerance'] >= 0):
-        raise ValueError(f'gap_tolerance must be a finite number >= 0; got {gap_tolerance!r}')
     workers = os.cpu_count() or 1 if workers is None else check_integer(workers, 'workers')
     if ray_address is not None:
         check_ray_address(ray_address)
