@@ -17,15 +17,17 @@
 wism_planner: shortest curvature-constrained tours for a Dubins vehicle.
 
 The planner :func:`plan_tour` (WiSM-EA and the paper's baselines) returns a
-:class:`Tour`; beneath it the windowing surrogate (:class:`TourEstimator`), the
-Dubins Touring Problem solver IRIS (:func:`solve_dtp`), the Dubins Interval Problem
-bound (:func:`dip_length`) and Dubins maneuvers.  Nothing here needs ROS.
+:class:`Tour`; its options are declared once, in :class:`PlanParameters`.  Beneath it
+the windowing surrogate (:class:`TourEstimator`), the Dubins Touring Problem solver
+IRIS (:func:`solve_dtp`), the Dubins Interval Problem bound (:func:`dip_length`) and
+Dubins maneuvers.  Nothing here needs ROS.
 """
 
-from .dtp import DTPSolution, solve_dtp
+from .dtp import DTPSolution, IrisParameters, solve_dtp
 from .dubins import dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver
+from .ea import EAParameters
 from .intervals import dip_length
-from .solver import plan_tour, Tour
+from .solver import FitnessParameters, plan_tour, PlanParameters, SearchLimits, Tour
 from .surrogate import load_model, ModelFileError, SurrogateModel, TourEstimator
 
 __all__ = [
@@ -34,10 +36,15 @@ __all__ = [
     'dubins_length',
     'dubins_lengths',
     'dubins_maneuver',
+    'EAParameters',
+    'FitnessParameters',
+    'IrisParameters',
     'load_model',
     'ModelFileError',
     'plan_tour',
+    'PlanParameters',
     'sample_maneuver',
+    'SearchLimits',
     'solve_dtp',
     'SurrogateModel',
     'Tour',

@@ -41,21 +41,23 @@ incumbent's sequence, to the gap or the deadline).  ``time_limit`` is the whole
 budget: the EA stops early enough for the final IRIS to finish within it.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 import math
+import os
 import time
 
 import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline, StopReason
-from .dtp import relative_gap, solve_dtp, tour_poses
+from .dtp import IrisParameters, relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
 from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
-from .validation import check_integer, check_nonnegative_number, check_points
+from .validation import (check_options, check_points, check_positive_number, Flag, Interval,
+                         option)
 from .windows import WindowedIris
 
 METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea', 'baseline',
@@ -71,13 +73,153 @@ METHOD_PHASES = {
     **dict.fromkeys(('wism-ea', 'wiris-ea', 'iris-ea'), ('construct', 'search', 'final')),
     'baseline': ('construct', 'lkh', 'final'), 'aa': (), 'sa': (),
 }
-_EA_OPTIONS = {'population_size', 'tournament_size', 'mutation_probability', 'elite_size',
-               'k_max', 'gap_tolerance', 'max_generations', 'max_evaluations',
-               'paper_timing', 'model', 'cache_size', 'fitness_k_max'}
-_OPTIONS = {
-    **dict.fromkeys(EA_METHODS, _EA_OPTIONS),
-    'baseline': {'k_max', 'gap_tolerance'}, 'aa': set(), 'sa': {'samples'},
+#: The budget of the CLI and the node when none is given (s).
+DEFAULT_TIME_LIMIT = 5.0
+
+
+@dataclass(frozen=True)
+class FitnessParameters:
+    """The EA's fitness: the surrogate and its window cache, or the exact fitnesses' IRIS."""
+
+    model: object = option(None, 'Surrogate model: a SurrogateModel, an .npz path or None '
+                           '(the shipped model)', node=False)
+    cache_size: int = option(1 << 20, 'Window costs the surrogate caches',
+                             Interval(int, 1, 1 << 26))
+    fitness_k_max: int = option(16, 'IRIS k_max of the exact fitnesses (wiris-ea, iris-ea)',
+                                Interval(int, 1, 1 << 20))
+
+    def __post_init__(self):
+        check_options(self)
+        if not (self.model is None or isinstance(self.model, (str, os.PathLike,
+                                                              SurrogateModel))):
+            raise ValueError(f'model must be a SurrogateModel, a path or None; got '
+                             f'{self.model!r}')
+
+
+@dataclass(frozen=True)
+class SearchLimits:
+    """Caps on the search besides the time budget, and the paper's timing."""
+
+    max_generations: int | None = option(
+        None, 'Stop the EA after this many generations (None: no cap)',
+        Interval(int, 1, optional=True), node=False)
+    max_evaluations: int | None = option(
+        None, 'Stop the EA once this many offspring were evaluated (None: no cap)',
+        Interval(int, 1, optional=True), node=False)
+    paper_timing: bool = option(
+        False, "The paper's timing: the EA takes the whole time_limit and the final IRIS "
+        'runs after it, unbounded', Flag(), node=False)
+
+    def __post_init__(self):
+        check_options(self)
+
+
+@dataclass(frozen=True)
+class PlanParameters:
+    """
+    Every option of :func:`plan_tour`, with its default: the one place they are declared.
+
+    Groups: ``ea`` (Algorithm 1), ``final`` (the final IRIS), ``fitness`` (the EA's
+    fitness), ``limits`` (caps besides the budget) and ``samples`` for ``'sa'``.
+    Option names are unique across groups: :meth:`replace` and ``plan_tour``'s keywords
+    take them flat (``population_size=50``).  The ROS node's parameters, the YAML
+    file and the CLI's flags are derived from these declarations.
+    """
+
+    ea: EAParameters = field(default_factory=EAParameters)
+    final: IrisParameters = field(default_factory=IrisParameters)
+    fitness: FitnessParameters = field(default_factory=FitnessParameters)
+    limits: SearchLimits = field(default_factory=SearchLimits)
+    samples: int = option(8, 'Headings per target of the sampling-based baseline (sa)',
+                          Interval(int, 1, 4096))
+
+    def __post_init__(self):
+        for group, kind in _GROUPS.items():
+            if not isinstance(getattr(self, group), kind):
+                raise ValueError(f'{group} must be a {kind.__name__}; got '
+                                 f'{getattr(self, group)!r}')
+        check_options(self)
+
+    @staticmethod
+    def declared() -> dict:
+        """Return every option's declaration: name -> dataclasses.Field."""
+        declared = {}
+        for group in fields(PlanParameters):
+            kind = _GROUPS.get(group.name)
+            declared.update({f.name: f for f in fields(kind)} if kind is not None
+                            else {group.name: group})
+        return declared
+
+    def options(self) -> dict:
+        """Return every option's value: name -> value."""
+        values = {}
+        for group in fields(self):
+            value = getattr(self, group.name)
+            values.update({f.name: getattr(value, f.name) for f in fields(value)}
+                          if group.name in _GROUPS else {group.name: value})
+        return values
+
+    def replace(self, **options) -> 'PlanParameters':
+        """
+        Return a copy with the given options (flat names) changed, validated.
+
+        :raises ValueError: on unknown names and invalid values.
+        """
+        unknown = set(options) - set(self.declared())
+        if unknown:
+            raise ValueError(f'unknown option(s): {", ".join(sorted(unknown))}')
+        changes = {}
+        for group, kind in _GROUPS.items():
+            names = {f.name for f in fields(kind)} & set(options)
+            if names:
+                changes[group] = replace(getattr(self, group),
+                                         **{name: options[name] for name in names})
+        if 'samples' in options:
+            changes['samples'] = options['samples']
+        return replace(self, **changes)
+
+
+_GROUPS = {'ea': EAParameters, 'final': IrisParameters, 'fitness': FitnessParameters,
+           'limits': SearchLimits}
+# The option groups each method reads ('samples' is a group of one).
+_METHOD_GROUPS = {
+    **dict.fromkeys(EA_METHODS, ('ea', 'final', 'fitness', 'limits')),
+    'baseline': ('final',), 'aa': (), 'sa': ('samples',),
 }
+
+
+def check_plan_options(method: str, parameters: PlanParameters | None = None,
+                       options: dict | None = None) -> PlanParameters:
+    """
+    Return ``parameters`` (None: the defaults) with ``options`` applied, for ``method``.
+
+    :raises ValueError: on an unknown method, an option ``method`` does not read, or an
+        invalid value.
+    """
+    if method not in METHODS:
+        raise ValueError(f'method must be one of {METHODS}; got {method!r}')
+    if parameters is None:
+        parameters = PlanParameters()
+    elif not isinstance(parameters, PlanParameters):
+        raise ValueError(f'parameters must be a PlanParameters or None; got {parameters!r}')
+    options = options or {}
+    valid = method_options(method)
+    unknown = set(options) - set(valid)
+    if unknown:
+        raise ValueError(f'unknown option(s) for {method!r}: {", ".join(sorted(unknown))}; '
+                         f'valid: {", ".join(sorted(valid)) or "none"}')
+    return parameters.replace(**options)
+
+
+def method_options(method: str) -> tuple:
+    """Return the names of the options ``method`` reads, in declaration order."""
+    names = []
+    for group in _METHOD_GROUPS[method]:
+        kind = _GROUPS.get(group)
+        names += [f.name for f in fields(kind)] if kind is not None else [group]
+    return tuple(names)
+
+
 # Seconds of final IRIS reserved per target when the budget is shared with the EA; the
 # reserve is capped at a quarter of the budget (IRIS is anytime).
 _IRIS_SECONDS_PER_TARGET = 0.006
@@ -229,28 +371,6 @@ class Tour:
         return record
 
 
-def _check_time_limit(time_limit):
-    if isinstance(time_limit, bool):
-        raise ValueError(f'time_limit must be a positive number of seconds; got {time_limit!r}')
-    try:
-        t = float(time_limit)
-    except (TypeError, ValueError):
-        raise ValueError(f'time_limit must be a positive number of seconds; got '
-                         f'{time_limit!r}') from None
-    if not (t > 0.0 and math.isfinite(t)):
-        raise ValueError(f'time_limit must be a positive number of seconds; got {time_limit!r}')
-    return t
-
-
-def _positive_int(options, name, default):
-    value = options.get(name, default)
-    return None if value is None else check_integer(value, name)
-
-
-def _nonnegative(options, name, default):
-    return check_nonnegative_number(options.get(name, default), name)
-
-
 def _merge_duplicates(points):
     """Return unique points (first occurrences, input order) and (duplicate, kept) pairs."""
     _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
@@ -309,8 +429,9 @@ TICK_SECONDS = 0.1
 
 
 def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
-              method: str = DEFAULT_METHOD, seed=None, on_progress=None, should_stop=None,
-              **method_options) -> Tour:
+              method: str = DEFAULT_METHOD, seed=None,
+              parameters: PlanParameters | None = None, on_progress=None, should_stop=None,
+              **options) -> Tour:
     """
     Plan a short closed Dubins tour through ``points`` within ``time_limit`` seconds.
 
@@ -327,34 +448,29 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
     :param turning_radius: minimum turning radius in metres.
     :param method: one of :data:`METHODS`.
     :param seed: int for reproducible runs, None for fresh randomness.
+    :param parameters: a :class:`PlanParameters` (None: the defaults); ``options``
+        change single options of it.
     :param on_progress: called with a :class:`PlanProgress` on every new incumbent,
         EA improvement and phase change (not for ``'aa'`` and ``'sa'``).
     :param should_stop: polled every few milliseconds in every phase; returning True
         ends the run with the incumbent (its final IRIS cut to one iteration).
-    :param method_options: EA settings (``population_size``, ``tournament_size``,
-        ``mutation_probability``, ``elite_size``, ``max_generations``,
-        ``max_evaluations``, ``model``, ``cache_size``, ``fitness_k_max``,
-        ``paper_timing``), the final IRIS (``k_max``, ``gap_tolerance``) and
-        ``samples`` for ``'sa'``.
+    :param options: single options by name (:meth:`PlanParameters.declared`), e.g.
+        ``population_size=50``: only those ``method`` reads
+        (:func:`method_options`) are accepted.
     :raises ValueError: on empty or non-finite points (naming the index), unknown
         methods or options and invalid values.
     """
     t0 = time.perf_counter()
     pts = check_points(points)
     r = check_turning_radius(turning_radius)
-    limit = _check_time_limit(time_limit)
-    if method not in METHODS:
-        raise ValueError(f'method must be one of {METHODS}; got {method!r}')
-    unknown = set(method_options) - _OPTIONS[method]
-    if unknown:
-        raise ValueError(f'unknown option(s) for {method!r}: {", ".join(sorted(unknown))}; '
-                         f'valid: {", ".join(sorted(_OPTIONS[method])) or "none"}')
+    limit = check_positive_number(time_limit, 'time_limit')
+    parameters = check_plan_options(method, parameters, options)
     seed = check_seed(seed)
     keep, merged = _merge_duplicates(pts)
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
     run = _Run(pts[keep], r, limit, should_stop, t0,
-               None if method in ('aa', 'sa') else on_progress, method_options)
+               None if method in ('aa', 'sa') else on_progress, parameters, method)
     try:
         run.solve(method, seed)
     finally:
@@ -383,7 +499,8 @@ class _Run:
     phases offer (sequence, headings) candidates and it keeps the shorter.
     """
 
-    def __init__(self, points, r, time_limit, should_stop, start, on_progress, options):
+    def __init__(self, points, r, time_limit, should_stop, start, on_progress, parameters,
+                 method):
         self.points = points
         self.r = r
         self.n = len(points)
@@ -391,10 +508,12 @@ class _Run:
         # Every phase polls the deadline's cancel check: the heartbeat rides on it.
         self.deadline = Deadline(time_limit, self._poll, start=start)
         self.on_progress = on_progress
-        self.options = options
-        self.k_max = _positive_int(options, 'k_max', 1024)
-        self.final_gap = _nonnegative(options, 'gap_tolerance', 1e-3)
-        self.parameters = {'k_max': self.k_max, 'gap_tolerance': self.final_gap}
+        self.params = parameters
+        values = parameters.options()
+        # What the method read, for Tour.parameters (a model object is not a record).
+        self.parameters = {name: values[name] for name in method_options(method)}
+        if 'model' in self.parameters and method in SURROGATE_METHODS:
+            self.parameters['model'] = 'shipped' if values['model'] is None else 'custom'
         self.sequence = self.headings = None
         self.cost = math.inf
         self.lower_bound = math.nan
@@ -543,7 +662,8 @@ class _Run:
         sequence = self.sequence if self.pick is None else self.pick
         limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
         solution = solve_dtp(self.points, sequence, turning_radius=self.r,
-                             k_max=self.k_max, gap_tolerance=self.final_gap,
+                             k_max=self.params.final.k_max,
+                             gap_tolerance=self.params.final.gap_tolerance,
                              time_limit=None if unbounded else max(limit, 1e-4),
                              should_stop=self.deadline.cancelled,
                              initial_headings=self.inherited_headings(sequence))
@@ -584,8 +704,7 @@ class _Run:
             self.search_reason = StopReason.DONE
             return
         if method == 'sa':
-            samples = _positive_int(self.options, 'samples', 8)
-            self.parameters = {'samples': samples}
+            samples = self.params.samples
             result = sampled_tour(self.points, samples, self.r, deadline=self.deadline)
             if result is None:
                 self.cut(f'sa with {samples} samples')
@@ -604,7 +723,8 @@ class _Run:
             self.pick = self.lkh_tour(wait=True)
         else:
             self.evolve(method, seed, reserve)
-        reason = self.final(unbounded=self.parameters.get('paper_timing', False))
+        reason = self.final(unbounded=method in EA_METHODS and
+                            self.params.limits.paper_timing)
         if self.stop_reason == StopReason.DONE:
             # No search ran (baseline, or awism-ea on a large set): the final IRIS's reason.
             self.stop_reason = reason
@@ -613,27 +733,15 @@ class _Run:
 
     def counted(self) -> bool:
         """Whether an EA cap bounds the run: then its phases do not depend on timing."""
-        return any(self.options.get(name) is not None
-                   for name in ('max_generations', 'max_evaluations'))
+        limits = self.params.limits
+        return limits.max_generations is not None or limits.max_evaluations is not None
 
     def evolve(self, method, seed, reserve):
         """Run the search phase: the EA, offering the true length of its best now and then."""
-        ea = EAParameters(
-            population_size=self.options.get('population_size', 100),
-            tournament_size=self.options.get('tournament_size', 3),
-            mutation_probability=self.options.get('mutation_probability', 0.8),
-            elite_size=self.options.get('elite_size', 20))
-        max_generations = _positive_int(self.options, 'max_generations', None)
-        max_evaluations = _positive_int(self.options, 'max_evaluations', None)
-        paper_timing = self.options.get('paper_timing', False)
-        if not isinstance(paper_timing, bool):
-            raise ValueError(f'paper_timing must be True or False; got {paper_timing!r}')
-        self.parameters.update(population_size=ea.population_size,
-                               tournament_size=ea.tournament_size,
-                               mutation_probability=ea.mutation_probability,
-                               elite_size=ea.elite_size, paper_timing=paper_timing,
-                               max_generations=max_generations,
-                               max_evaluations=max_evaluations)
+        ea = self.params.ea
+        max_generations = self.params.limits.max_generations
+        max_evaluations = self.params.limits.max_evaluations
+        paper_timing = self.params.limits.paper_timing
         evaluator = self._fitness(method)
         if self.deadline.cancelled():
             self.stop_reason = self.search_reason = StopReason.CANCELLED
@@ -738,19 +846,13 @@ class _Run:
     def _fitness(self, method):
         """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
         if method in SURROGATE_METHODS:
-            model = self.options.get('model')
-            if model is None or isinstance(model, str):
+            model = self.params.fitness.model
+            if not isinstance(model, SurrogateModel):
                 model = load_model(model)
-            elif not isinstance(model, SurrogateModel):
-                raise ValueError(f'model must be a SurrogateModel, a path or None; got '
-                                 f'{model!r}')
-            cache_size = _positive_int(self.options, 'cache_size', 1 << 20)
-            self.parameters.update(model='shipped' if self.options.get('model') is None
-                                   else 'custom', cache_size=cache_size)
             return {'surrogate': TourEstimator(self.points, model, turning_radius=self.r,
-                                               cache_size=cache_size), 'scale': self.r}
-        fitness_k_max = _positive_int(self.options, 'fitness_k_max', 16)
-        self.parameters['fitness_k_max'] = fitness_k_max
+                                               cache_size=self.params.fitness.cache_size),
+                    'scale': self.r}
+        fitness_k_max = self.params.fitness.fitness_k_max
         if method == 'wiris-ea':
             return {'evaluate': WindowedIris(self.points, turning_radius=self.r,
                                              k_max=fitness_k_max).tour_estimate}
