@@ -7,12 +7,16 @@
     max_path_poses: 100000     # most poses in the path; a longer tour is sampled coarser
     frame_id: map              # frame of the outputs when the input header has none
     cost_rate: 10.0            # Hz, most best_cost / best_estimate messages per second
-    population_size: 100       # EA population size N (paper)
-    tournament_size: 3         # EA tournament size t (paper)
-    mutation_probability: 0.8  # EA mutation probability p_m (paper)
-    elite_size: 20             # EA elite size e (paper), < population_size
-    k_max: 1024                # finest heading resolution of the final IRIS (paper)
     method: awism-ea           # awism-ea, wism-ea, iwism-ea, mwism-ea, wiris-ea, iris-ea,
                                # baseline, aa, sa
     seed: -1                   # -1: a fresh random seed per run
     model_path: ''             # surrogate model (.npz); empty: the shipped model (read-only)
+    population_size: 100       # EA population size N (paper)
+    tournament_size: 3         # EA tournament size t (paper), <= population_size
+    mutation_probability: 0.8  # EA mutation probability p_m (paper)
+    elite_size: 20             # EA elite size e (paper), < population_size
+    k_max: 1024                # finest heading resolution of the final IRIS (paper)
+    gap_tolerance: 0.001       # the final IRIS stops at this relative gap
+    cache_size: 1048576        # window costs the surrogate caches
+    fitness_k_max: 16          # IRIS k_max of the exact fitnesses (wiris-ea, iris-ea)
+    samples: 8                 # headings per target of method sa

@@ -33,7 +33,7 @@ import tempfile
 
 import numpy as np
 
-from .dtp import solve_dtp
+from .dtp import IrisParameters, solve_dtp
 from .etsp import etsp_sequence
 from .instances import random_instance, read_targets, TargetFileError
 
@@ -158,10 +158,12 @@ def dtp_parser() -> argparse.ArgumentParser:
                              'the order of the targets')
     parser.add_argument('--turning-radius', type=float, default=1.0,
                         help='minimum turning radius in metres (default 1.0)')
-    parser.add_argument('--k-max', type=int, default=1024,
-                        help='finest heading resolution, intervals per circle (default 1024)')
-    parser.add_argument('--gap-tolerance', type=float, default=1e-3,
-                        help='stop at this relative gap; 0 refines to k-max (default 0.001)')
+    parser.add_argument('--k-max', type=int, default=IrisParameters.k_max,
+                        help='finest heading resolution, intervals per circle (default '
+                             f'{IrisParameters.k_max})')
+    parser.add_argument('--gap-tolerance', type=float, default=IrisParameters.gap_tolerance,
+                        help='stop at this relative gap; 0 refines to k-max (default '
+                             f'{IrisParameters.gap_tolerance:g})')
     parser.add_argument('--time-limit', type=float, default=None,
                         help='wall-clock budget in seconds (default: none)')
     parser.add_argument('--open', action='store_true',
@@ -242,9 +244,34 @@ def dtp_main(argv=None) -> int:
 _MAX_PATH_POSES = 1_000_000
 
 
+def _planner_options(parser):
+    """Add a flag for every option of plan_tour, from its declaration (default: unset)."""
+    from .solver import PlanParameters
+    from .validation import Flag, Interval
+
+    group = parser.add_argument_group(
+        'planner options', 'each applies to the methods that read it (with --seed and '
+        '--max-generations or --max-evaluations a run is reproducible)')
+    for name, declared in PlanParameters.declared().items():
+        flag = '--' + name.replace('_', '-')
+        description = declared.metadata['description']
+        constraint = declared.metadata['constraint']
+        if name == 'model':
+            group.add_argument(flag, metavar='FILE.npz',
+                               help='surrogate model file (default: the shipped one)')
+        elif isinstance(constraint, Flag):
+            group.add_argument(flag, action='store_true', default=None, help=description)
+        elif isinstance(constraint, Interval):
+            default = {None: 'none'}.get(declared.default, declared.default)
+            group.add_argument(flag, type=constraint.kind,
+                               help=f'{description} (default {default})')
+        else:
+            raise TypeError(f'no flag for the option {name!r}')
+
+
 def plan_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``wism-plan``."""
-    from .solver import DEFAULT_METHOD, METHODS
+    from .solver import DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS
 
     parser = argparse.ArgumentParser(
         prog='wism-plan',
@@ -252,18 +279,14 @@ def plan_parser() -> argparse.ArgumentParser:
                     'print its length, the lower bound for its sequence and the gap.')
     _targets_arguments(parser, 'seed of the planner, and of --random unless --instance-seed '
                                'is given (default: a random planner, instance seed 0)')
-    parser.add_argument('--time-limit', type=float, default=5.0,
-                        help='total budget in seconds, final headings included (default 5)')
+    parser.add_argument('--time-limit', type=float, default=DEFAULT_TIME_LIMIT,
+                        help='total budget in seconds, final headings included (default '
+                             f'{DEFAULT_TIME_LIMIT:g})')
     parser.add_argument('--turning-radius', type=float, default=1.0,
                         help='minimum turning radius in metres (default 1.0)')
     parser.add_argument('--method', choices=METHODS, default=DEFAULT_METHOD,
                         help=f'planner (default {DEFAULT_METHOD})')
-    parser.add_argument('--samples', type=int, default=None,
-                        help='headings per target for --method sa (default 8)')
-    parser.add_argument('--max-evaluations', type=int, default=None,
-                        help='EA evaluation budget (with --seed: reproducible tours)')
-    parser.add_argument('--model', metavar='FILE.npz', default=None,
-                        help='surrogate model (default: the shipped one)')
+    _planner_options(parser)
     parser.add_argument('--step', type=float, default=None,
                         help='spacing of the sampled path in metres (default 0.1 turning '
                              'radius)')
@@ -283,7 +306,7 @@ def plan_parser() -> argparse.ArgumentParser:
 def plan_main(argv=None) -> int:
     """Entry point of ``wism-plan``; returns the exit code (2 on bad input)."""
     from .progress import ProgressBar
-    from .solver import plan_tour, warm_up
+    from .solver import check_plan_options, plan_tour, PlanParameters, warm_up
     from .surrogate import ModelFileError
 
     args = plan_parser().parse_args(argv)
@@ -298,16 +321,12 @@ def plan_main(argv=None) -> int:
         bar.move_to(min(event.elapsed, bar.total),
                     f'{event.phase}: best {event.best_cost:.3f} m{estimate}')
 
-    options = {}
-    if args.samples is not None:
-        options['samples'] = args.samples
-    if args.max_evaluations is not None:
-        options['max_evaluations'] = args.max_evaluations
-    if args.model is not None:
-        options['model'] = args.model
+    options = {name: getattr(args, name) for name in PlanParameters.declared()
+               if getattr(args, name) is not None}
     interrupt = _Interrupt()
     try:
         with interrupt.installed():
+            check_plan_options(args.method, options=options)
             points = _load_targets(args, _instance_seed(args))
             _check_outputs(args)
             if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
@@ -393,7 +412,7 @@ def _hidden_sizes(text):
 def train_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``wism-train``."""
     from .surrogate import FEATURE_SETS, TARGETS
-    from .training import DISTRIBUTIONS
+    from .training import DISTRIBUTIONS, LABEL_IRIS
 
     parser = argparse.ArgumentParser(
         prog='wism-train',
@@ -422,9 +441,10 @@ def train_parser() -> argparse.ArgumentParser:
                            "this machine, 'auto' joins the cluster this machine is part of, "
                            "'ray://HOST:PORT' connects as a Ray Client; the same data as "
                            'without')
-    data.add_argument('--k-max', type=int, default=1024, help='IRIS k_max (default 1024)')
-    data.add_argument('--gap-tolerance', type=float, default=1e-2,
-                      help='IRIS gap tolerance (default 0.01)')
+    data.add_argument('--k-max', type=int, default=LABEL_IRIS.k_max,
+                      help=f'IRIS k_max (default {LABEL_IRIS.k_max})')
+    data.add_argument('--gap-tolerance', type=float, default=LABEL_IRIS.gap_tolerance,
+                      help=f'IRIS gap tolerance (default {LABEL_IRIS.gap_tolerance:g})')
     data.add_argument('--quiet', action='store_true', help='no progress bar')
     fit = commands.add_parser(
         'fit', help='train the MLP (needs PyTorch)',

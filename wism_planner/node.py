@@ -50,6 +50,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from .service import PARAMETERS, PlanningService
+from .validation import Choice
 
 # Latched outputs: late subscribers get the last tour (nav2 map_server's profile).
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -63,17 +64,18 @@ TARGETS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 
 def _descriptor(name, spec):
     descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+    constraint = spec.constraint
     if spec.kind is float:
         # Dynamic typing lets `time_limit: 5` through at start-up; the pre-set callback
         # turns integers into doubles and the service validates every value.
         descriptor.dynamic_typing = True
         descriptor.floating_point_range = [FloatingPointRange(
-            from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+            from_value=float(constraint.low), to_value=float(constraint.high), step=0.0)]
     elif spec.kind is int:
-        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
-                                                 to_value=int(spec.high), step=1)]
-    if spec.choices:
-        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
+        descriptor.integer_range = [IntegerRange(from_value=int(constraint.low),
+                                                 to_value=int(constraint.high), step=1)]
+    if isinstance(constraint, Choice):
+        descriptor.additional_constraints = constraint.describe()
     return descriptor
 
 

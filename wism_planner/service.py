@@ -34,10 +34,9 @@ import traceback
 
 import numpy as np
 
-from .ea import EAParameters
-from .solver import (DEFAULT_METHOD, EA_METHODS, METHODS, plan_tour, SURROGATE_METHODS,
+from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
-from .validation import check_points
+from .validation import check_points, Choice, Interval, Text
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
 # planned): the final headings alone take about 6 ms per target.
@@ -46,46 +45,54 @@ _SECONDS_PER_TARGET = 0.01
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """One planner parameter: default, type, description, range, choices."""
+    """One node parameter: default, description, constraint (validation.py's), read-only."""
 
     default: object
     description: str
-    low: float | None = None
-    high: float | None = None
-    choices: tuple = ()
+    constraint: object
     read_only: bool = False
 
     @property
     def kind(self) -> type:
-        """Return the parameter's Python type (float, int, str)."""
+        """Return the parameter's Python type (float, int, bool, str)."""
         return type(self.default)
 
 
+def _planner_parameters() -> dict:
+    """Return the node parameters of plan_tour's options, from their declarations."""
+    specs = {}
+    for name, declared in PlanParameters.declared().items():
+        if declared.metadata['node']:
+            specs[name] = ParameterSpec(declared.default, declared.metadata['description'],
+                                        declared.metadata['constraint'])
+    return specs
+
+
+# The node's own parameters, then plan_tour's (every option a YAML file can hold and
+# that keeps the time budget).
 PARAMETERS = {
-    'time_limit': ParameterSpec(5.0, 'Total planning budget from receipt to publication [s]',
-                                0.01, 3600.0),
+    'time_limit': ParameterSpec(DEFAULT_TIME_LIMIT, 'Total planning budget from receipt to '
+                                'publication [s]', Interval(float, 0.01, 3600.0)),
     'turning_radius': ParameterSpec(1.0, 'Minimum turning radius of the vehicle [m]',
-                                    1e-6, 1e6),
+                                    Interval(float, 1e-6, 1e6)),
     'path_resolution': ParameterSpec(0.1, 'Spacing of the poses of the published path [m]',
-                                     1e-4, 1e4),
+                                     Interval(float, 1e-4, 1e4)),
     'max_path_poses': ParameterSpec(100000, 'Most poses in the published path; a longer '
                                             'tour is sampled more coarsely (with a warning)',
-                                    2, 10000000),
-    'frame_id': ParameterSpec('map', 'Frame of the outputs when the input header has none'),
+                                    Interval(int, 2, 10000000)),
+    'frame_id': ParameterSpec('map', 'Frame of the outputs when the input header has none',
+                              Text()),
     'cost_rate': ParameterSpec(10.0, 'Most best_cost / best_estimate messages per second '
                                      'while planning [Hz]; 0 publishes only the final cost',
-                               0.0, 1000.0),
-    'population_size': ParameterSpec(100, 'EA population size N', 2, 100000),
-    'tournament_size': ParameterSpec(3, 'EA tournament size t (<= population_size)', 1, 100000),
-    'mutation_probability': ParameterSpec(0.8, 'EA probability of mutation instead of '
-                                               'crossover p_m', 0.0, 1.0),
-    'elite_size': ParameterSpec(20, 'EA elite size e (< population_size)', 0, 99999),
-    'k_max': ParameterSpec(1024, 'Finest heading resolution of the final IRIS', 1, 1 << 20),
-    'method': ParameterSpec(DEFAULT_METHOD, 'Planner: ' + ', '.join(METHODS), choices=METHODS),
-    'seed': ParameterSpec(-1, 'Random seed; -1 draws a fresh one per run', -1, 2**31 - 1),
+                               Interval(float, 0.0, 1000.0)),
+    'method': ParameterSpec(DEFAULT_METHOD, 'Planner: ' + ', '.join(METHODS), Choice(METHODS)),
+    'seed': ParameterSpec(-1, 'Random seed; -1 draws a fresh one per run',
+                          Interval(int, -1, 2**31 - 1)),
     'model_path': ParameterSpec('', 'Surrogate model file (.npz); empty: the shipped model',
-                                read_only=True),
+                                Text(), read_only=True),
+    **_planner_parameters(),
 }
+_PLANNER = tuple(name for name in PARAMETERS if name in PlanParameters.declared())
 
 
 def coerce_parameter(name: str, value):
@@ -97,22 +104,13 @@ def coerce_parameter(name: str, value):
     spec = PARAMETERS.get(name)
     if spec is None:
         raise ValueError(f'unknown parameter {name!r}')
-    if spec.kind is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f'{name} must be a number; got {value!r}')
-        value = float(value)
-        if not math.isfinite(value):
-            raise ValueError(f'{name} must be finite; got {value!r}')
-    elif spec.kind is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f'{name} must be an integer; got {value!r}')
-    elif not isinstance(value, str):
-        raise ValueError(f'{name} must be a string; got {value!r}')
-    if spec.low is not None and not spec.low <= value <= spec.high:
-        raise ValueError(f'{name} must be in [{spec.low:g}, {spec.high:g}]; got {value!r}')
-    if spec.choices and value not in spec.choices:
-        raise ValueError(f'{name} must be one of {", ".join(spec.choices)}; got {value!r}')
-    return value
+    return spec.constraint.check(value, name)
+
+
+def plan_parameters(values: dict) -> PlanParameters:
+    """Return the PlanParameters of a node parameter set (``model_path`` as the model)."""
+    return PlanParameters().replace(model=values['model_path'] or None,
+                                    **{name: values[name] for name in _PLANNER})
 
 
 def check_parameters(values: dict) -> dict:
@@ -124,13 +122,7 @@ def check_parameters(values: dict) -> dict:
     merged = {name: spec.default for name, spec in PARAMETERS.items()}
     for name, value in values.items():
         merged[name] = coerce_parameter(name, value)
-    try:
-        EAParameters(population_size=merged['population_size'],
-                     tournament_size=merged['tournament_size'],
-                     mutation_probability=merged['mutation_probability'],
-                     elite_size=merged['elite_size'])
-    except ValueError as error:
-        raise ValueError(str(error)) from None
+    plan_parameters(merged)
     return merged
 
 
@@ -386,22 +378,12 @@ class PlanningService:
                 except Exception:  # noqa: B902 - a broken subscriber must not stop planning
                     self._log('error', 'progress callback failed:\n' + traceback.format_exc())
 
-        options = {'k_max': p['k_max']}
-        if p['method'] in EA_METHODS:
-            options.update(population_size=p['population_size'],
-                           tournament_size=p['tournament_size'],
-                           mutation_probability=p['mutation_probability'],
-                           elite_size=p['elite_size'])
-            if p['model_path'] and p['method'] in SURROGATE_METHODS:
-                options['model'] = p['model_path']
-        elif p['method'] != 'baseline':
-            options = {}
         try:
             tour = plan_tour(request.points, time_limit=budget,
                              turning_radius=p['turning_radius'], method=p['method'],
                              seed=None if p['seed'] < 0 else p['seed'],
-                             on_progress=on_progress, should_stop=self._cancel.is_set,
-                             **options)
+                             parameters=plan_parameters(p), on_progress=on_progress,
+                             should_stop=self._cancel.is_set)
         except ValueError as error:
             self._log('error', f'target set rejected: {error}')
             self._status('error', f'rejected: {error}', targets=n, frame_id=request.frame_id)
