@@ -45,6 +45,15 @@ def import_ray():
     return pytest.importorskip('ray', reason="Ray is not installed: pip install -e '.[ray]'")
 
 
+def euclidean_length(points, sequence, closed=True) -> float:
+    """Return the length of the polygon through ``points`` in ``sequence`` order (numpy)."""
+    import numpy as np
+
+    ordered = np.asarray(points, dtype=float)[np.asarray(sequence)]
+    legs = np.diff(np.concatenate([ordered, ordered[:1]]) if closed else ordered, axis=0)
+    return float(np.hypot(legs[:, 0], legs[:, 1]).sum())
+
+
 def leg_lengths(points, sequence, headings, turning_radius=1.0, closed=True) -> list:
     """
     Return the Dubins length of every leg, by the scalar dubins_length (checked by OMPL).

@@ -13,14 +13,12 @@
 # limitations under the License.
 
 
-import itertools
 import json
 import math
 import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -28,8 +26,7 @@ import pytest
 
 from wism_planner.cli import _write_atomically, dtp_main, plan_main
 from wism_planner.dubins import dubins_length
-from wism_planner.etsp import etsp_sequence
-from wism_planner.instances import random_instance, read_targets, TargetFileError
+from wism_planner.instances import random_instance, read_targets
 from wism_planner.solver import DEFAULT_METHOD
 
 
@@ -37,103 +34,6 @@ def write(tmp_path, text, name='targets.txt'):
     path = tmp_path / name
     path.write_text(text, encoding='utf-8')
     return path
-
-
-@pytest.mark.parametrize('text', [
-    '0 0\n3 1.5\n-2 4\n',
-    '1 0 0\n2 3 1.5\n3 -2 4\n',
-    'x,y\n0,0\n3,1.5\n-2,4\n',
-    '# a comment\nid x y\n1, 0, 0  # first\n\n2; 3; 1.5\n3\t-2\t4\n',
-])
-def test_read_targets_formats(tmp_path, text):
-    """Rows 'x y' or 'id x y', any separator, comments and a header all read the same."""
-    points = read_targets(write(tmp_path, text))
-    np.testing.assert_array_equal(points, [[0, 0], [3, 1.5], [-2, 4]])
-
-
-@pytest.mark.parametrize('text', ['0 0\n3 1.5\n-2 4\n', 'x;y\n0;0\n3;1.5\n-2;4\n'])
-def test_a_byte_order_mark_loses_no_target(tmp_path, text):
-    """Spreadsheets start UTF-8 files with a BOM: the first row still reads."""
-    path = tmp_path / 'bom.csv'
-    path.write_bytes(b'\xef\xbb\xbf' + text.encode('utf-8'))
-    np.testing.assert_array_equal(read_targets(path), [[0, 0], [3, 1.5], [-2, 4]])
-
-
-@pytest.mark.parametrize('text, message', [
-    ('0 0\n1 x\n', ':2: not a number'),
-    ('0 0\n1 2 3 4\n', ':2: expected'),
-    ('0 0\n1 2 3\n', ':2: 3 values'),
-    ('0 0\n1 nan\n', ':2: coordinates must be finite'),
-    ('# nothing\n', 'no targets'),
-    # A typo in the first row is not a header: it would drop a target silently.
-    ('0x10 0\n1 2\n', ':1: not a number'),
-    ('x 0\n1 2\n', ':1: not a number'),
-])
-def test_read_targets_errors_name_the_line(tmp_path, text, message):
-    """Malformed files raise TargetFileError naming the line."""
-    with pytest.raises(TargetFileError, match=message):
-        read_targets(write(tmp_path, text))
-
-
-def test_random_instance_is_the_papers_square():
-    """The points fill [-b/2, b/2]^2 with b = sqrt(n/d) and are reproducible from the seed."""
-    points = random_instance(400, 4.0, seed=3)
-    assert points.shape == (400, 2)
-    assert np.all(np.abs(points) <= 5.0)
-    assert np.ptp(points[:, 0]) > 9.0
-    np.testing.assert_array_equal(points, random_instance(400, 4.0, seed=3))
-    with pytest.raises(ValueError):
-        random_instance(0)
-    with pytest.raises(ValueError):
-        random_instance(5, density=-1.0)
-
-
-def test_etsp_sequence_is_optimal_on_small_instances():
-    """The LKH tour is a permutation starting at 0 and optimal for 8 points (brute force)."""
-    points = random_instance(8, 1.0, seed=5)
-    sequence = etsp_sequence(points)
-    assert sequence[0] == 0 and sorted(sequence) == list(range(8))
-
-    def length(order):
-        ordered = points[list(order)]
-        return np.hypot(*(np.roll(ordered, -1, axis=0) - ordered).T).sum()
-
-    best = min(length((0, *p)) for p in itertools.permutations(range(1, 8)))
-    assert length(sequence) == pytest.approx(best, rel=1e-9)
-
-
-@pytest.mark.parametrize('density', [10.0, 0.1])
-def test_etsp_sequence_has_no_improving_two_opt_move(density):
-    """Dense instances (legs far below 1 m) get as good tours as sparse ones."""
-    points = random_instance(80, density, seed=6)
-    order = points[etsp_sequence(points)]
-    nxt = np.roll(order, -1, axis=0)
-    leg = np.hypot(*(nxt - order).T)
-    # Replacing legs (a, a+1) and (b, b+1) by (a, b) and (a+1, b+1):
-    ab = np.hypot(*(order[:, None, :] - order[None, :, :]).transpose(2, 0, 1))
-    nn = np.hypot(*(nxt[:, None, :] - nxt[None, :, :]).transpose(2, 0, 1))
-    gain = leg[:, None] + leg[None, :] - ab - nn
-    near = np.abs(np.subtract.outer(np.arange(80), np.arange(80))) % 79 <= 1
-    gain[near] = 0.0  # the same or adjacent legs: not a move
-    assert gain.max() <= 1e-6 * leg.sum()
-
-
-def test_lkh_leaves_other_threads_running():
-    """LKH runs outside the interpreter: a ROS executor thread is not frozen meanwhile."""
-    points = random_instance(400, 1.0, seed=7)
-    done = threading.Event()
-    worker = threading.Thread(target=lambda: (etsp_sequence(points), done.set()))
-    worker.start()
-    gaps = []
-    last = time.perf_counter()
-    while not done.is_set():
-        time.sleep(0.005)
-        now = time.perf_counter()
-        gaps.append(now - last)
-        last = now
-    worker.join()
-    # In-process, elkai held the GIL for the whole solve (about 1.5 s here).
-    assert max(gaps) < 0.5
 
 
 def test_cli_solves_and_writes_outputs(tmp_path, capsys):

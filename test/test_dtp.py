@@ -23,19 +23,15 @@ import pytest
 from support import dense_optimum, leg_lengths
 from wism_planner.dtp import leg_heading_cost, leg_headings, solve_dtp
 from wism_planner.dubins import dubins_length
+from wism_planner.instances import random_instance
 
 GDIP_N10 = Path(__file__).resolve().parents[1] / 'test' / 'data' / 'gdip-n10.txt'
-
-
-def instance(n, seed, density=1.0):
-    side = math.sqrt(n / density)
-    return np.random.default_rng(seed).uniform(-side / 2, side / 2, (n, 2))
 
 
 @pytest.mark.parametrize('n, seed', [(4, 0), (6, 1), (9, 2), (12, 3)])
 def test_iris_brackets_dense_sampling(n, seed):
     """IRIS at k_max=1024: cost <= dense DP optimum at k=64 and lower bound <= it at k=360."""
-    points = instance(n, seed)
+    points = random_instance(n, seed=seed)
     sequence = np.random.default_rng(seed).permutation(n)
     solution = solve_dtp(points, sequence, k_max=1024, gap_tolerance=0.0)
     assert solution.lower_bound <= solution.cost
@@ -91,7 +87,7 @@ def test_leg_heading_cost_is_the_best_tour_over_leg_headings(n, closed, scale, s
 @pytest.mark.parametrize('turning_radius, closed', [(1.0, True), (0.4, False), (2.5, True)])
 def test_headings_reproduce_the_cost(turning_radius, closed):
     """Re-evaluating the returned headings with dubins_length gives the reported cost."""
-    points = instance(15, 5, density=2.0)
+    points = random_instance(15, 2.0, seed=5)
     sequence = np.random.default_rng(9).permutation(15)
     solution = solve_dtp(points, sequence, turning_radius=turning_radius, closed=closed)
     legs = leg_lengths(points, sequence, solution.headings, turning_radius, closed)
@@ -131,7 +127,7 @@ def test_open_lower_bound_is_below_the_dense_optimum(n, scale, seed):
 
 def test_open_and_closed_are_consistent():
     """The open DTP's lower bound is below the open part of the closed tour, and its cost."""
-    points = instance(10, 11)
+    points = random_instance(10, seed=11)
     sequence = np.arange(10)
     closed = solve_dtp(points, sequence, gap_tolerance=0.0, k_max=256)
     opened = solve_dtp(points, sequence, closed=False, gap_tolerance=0.0, k_max=256)
@@ -145,7 +141,7 @@ def test_open_and_closed_are_consistent():
 
 def test_gap_tolerance_and_time_limit_stop_early():
     """A loose tolerance stops on the gap; a tiny time limit still returns a feasible tour."""
-    points = instance(60, 4)
+    points = random_instance(60, seed=4)
     sequence = np.arange(60)
     loose = solve_dtp(points, sequence, gap_tolerance=0.05)
     assert loose.stop_reason == 'gap' and loose.gap <= 0.05
@@ -158,7 +154,7 @@ def test_gap_tolerance_and_time_limit_stop_early():
 
 def test_radius_scaling():
     """Scaling points and turning radius together scales cost and bound, headings unchanged."""
-    points = instance(8, 6)
+    points = random_instance(8, seed=6)
     base = solve_dtp(points, np.arange(8), gap_tolerance=0.0, k_max=64)
     scaled = solve_dtp(points * 3.0, np.arange(8), turning_radius=3.0, gap_tolerance=0.0,
                        k_max=64)

@@ -18,6 +18,7 @@ import time
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
+from support import euclidean_length
 
 from wism_planner.ea import (_breed, _cut_points, _select, _tournament, EAParameters, evolve,
                              order_crossover, random_population, seed_state, simple_inversion)
@@ -67,10 +68,8 @@ def test_operators_keep_permutations(n, data):
 
 
 def tour_length(points):
-    def evaluate(sequence):
-        ordered = points[sequence]
-        return float(np.hypot(*(np.roll(ordered, -1, axis=0) - ordered).T).sum())
-    return evaluate
+    """Return the EA's fitness: the Euclidean tour length (the tests' oracle)."""
+    return lambda sequence: euclidean_length(points, sequence)
 
 
 def test_parameters_are_validated():

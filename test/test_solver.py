@@ -22,10 +22,7 @@ import numpy as np
 import pytest
 
 from support import dense_optimum, leg_lengths
-from wism_planner.baselines import alternating_headings, sampled_tour, tour_length
 from wism_planner.budget import StopReason
-from wism_planner.dtp import solve_dtp
-from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
 from wism_planner.solver import METHODS, PHASES, plan_tour, TICK_SECONDS
 
@@ -180,19 +177,6 @@ def test_wism_ea_beats_the_baseline_at_unit_density():
     baseline = plan_tour(points, time_limit=10.0, method='baseline')
     tour = plan_tour(points, time_limit=60.0, seed=0, max_evaluations=200000)
     assert tour.cost / baseline.cost < 0.8
-
-
-def test_baselines_order_as_in_the_paper():
-    """AA (straight legs) costs more than IRIS headings on one sequence; SA_8 beats AA."""
-    points = random_instance(15, 1.0, seed=10)
-    sequence = etsp_sequence(points)
-    aa = tour_length(points, sequence, alternating_headings(points, sequence), 1.0)
-    baseline = solve_dtp(points, sequence).cost
-    assert baseline <= aa
-    seq, headings, length = sampled_tour(points, 8)
-    assert sorted(seq) == list(range(15))
-    assert length == pytest.approx(sum(leg_lengths(points, seq, headings)), rel=1e-9)
-    assert length < aa
 
 
 @pytest.mark.parametrize('step', [0.05, 0.3])

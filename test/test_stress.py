@@ -29,21 +29,11 @@ import time
 
 import numpy as np
 import pytest
-from support import child_processes, leg_lengths
+from support import child_processes, euclidean_length, leg_lengths
 
-from wism_planner.instances import (clustered_instance, collinear_instance, random_instance,
-                                    survey_instance)
+from wism_planner.instances import random_instance
 from wism_planner.solver import METHOD_PHASES, METHODS, plan_tour, warm_up
 
-CASES = {
-    'clusters at 0.01 rho': lambda: clustered_instance(6, 5, spacing=0.01, seed=1),
-    'collinear at 0.01 rho': lambda: collinear_instance(7, spacing=0.01),
-    'survey rows': lambda: survey_instance(6, 5),
-    'very sparse': lambda: random_instance(30, 0.01, seed=2),
-    'very dense': lambda: random_instance(60, 100.0, seed=3),
-    'one point': lambda: np.zeros((1, 2)),
-    'two points': lambda: np.array([[0.0, 0.0], [0.005, 0.0]]),
-}
 # Methods that report progress (the incumbent's true length); 'aa' and 'sa' are
 # reference algorithms reported as they are.
 ANYTIME = [m for m in METHODS if m not in ('aa', 'sa')]
@@ -72,11 +62,10 @@ def plan(points, method, time_limit, **kwargs):
     return tour, time.perf_counter() - t0, events
 
 
-@pytest.mark.parametrize('case', CASES)
 @pytest.mark.parametrize('method', METHODS)
-def test_degenerate_sets_give_valid_tours_within_the_budget(case, method):
+def test_degenerate_sets_give_valid_tours_within_the_budget(hard_instance, method):
     """Valid tour, budget held (hang guard), never longer than the first incumbent."""
-    points = CASES[case]()
+    points = hard_instance
     tour, elapsed, events = plan(points, method, 0.2)
     check_tour(points, tour)
     assert elapsed < 0.2 + 1.0
@@ -107,8 +96,7 @@ def test_the_default_at_5000_targets_holds_a_short_budget():
     assert sorted(tour.sequence) == list(range(5000))
     # A random order's polygon alone (no turning) is ~ 0.52 side per leg: 26 times
     # the optimal Euclidean tour's ~ 0.7124 sqrt(n * area) (Beardwood-Halton-Hammersley).
-    order = np.random.default_rng(0).permutation(5000)
-    random_polygon = np.sum(np.hypot(*(points[order] - points[np.roll(order, 1)]).T))
+    random_polygon = euclidean_length(points, np.random.default_rng(0).permutation(5000))
     assert tour.cost < 0.25 * random_polygon
     assert events[0].phase == 'construct'
     assert tour.cost <= min(e.best_cost for e in events)

@@ -1,0 +1,39 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""Instances every layer is tested on: the hard geometry outside the paper's box."""
+
+import numpy as np
+import pytest
+
+from wism_planner.instances import (clustered_instance, collinear_instance, random_instance,
+                                    survey_instance)
+
+# name -> factory of (n, 2) points (turning radius 1 m).
+HARD_INSTANCES = {
+    'clusters at 0.01 rho': lambda: clustered_instance(6, 5, spacing=0.01, seed=1),
+    'collinear at 0.01 rho': lambda: collinear_instance(7, spacing=0.01),
+    'survey rows': lambda: survey_instance(6, 5),
+    'very sparse': lambda: random_instance(30, 0.01, seed=2),
+    'very dense': lambda: random_instance(60, 100.0, seed=3),
+    'one point': lambda: np.zeros((1, 2)),
+    'two points': lambda: np.array([[0.0, 0.0], [0.005, 0.0]]),
+}
+
+
+@pytest.fixture(params=list(HARD_INSTANCES))
+def hard_instance(request) -> np.ndarray:
+    """Each of :data:`HARD_INSTANCES` in turn (the test id names it)."""
+    return HARD_INSTANCES[request.param]()
