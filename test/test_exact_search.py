@@ -1,0 +1,184 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The local search on true Dubins lengths."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+from support import leg_lengths
+
+from wism_planner.budget import Deadline
+from wism_planner.dtp import solve_dtp
+from wism_planner.dubins import dubins_length
+from wism_planner.etsp import etsp_sequence
+from wism_planner.exact_search import BackgroundSearch, improve_tour, search_round
+from wism_planner.instances import random_instance
+
+
+def test_a_reversed_leg_with_turned_headings_has_the_same_length():
+    """The theorem the 2-opt move rests on: a path driven backwards, headings turned by pi."""
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        (x1, y1, x2, y2), (h1, h2) = rng.uniform(-3, 3, 4), rng.uniform(0, 2 * math.pi, 2)
+        forward = dubins_length((x1, y1, h1), (x2, y2, h2), 1.5)
+        backward = dubins_length((x2, y2, h2 + math.pi), (x1, y1, h1 + math.pi), 1.5)
+        assert backward == pytest.approx(forward, rel=1e-9, abs=1e-12)
+
+
+def start(points, radius=1.0):
+    sequence = etsp_sequence(points) if len(points) > 3 else np.arange(len(points))
+    solution = solve_dtp(points, sequence, turning_radius=radius, k_max=16,
+                         gap_tolerance=0.02)
+    return sequence, solution.headings
+
+
+@pytest.mark.parametrize('n, density, radius', [(40, 1.0, 1.0), (60, 10.0, 2.0),
+                                                (30, 0.1, 0.5)])
+def test_the_result_is_a_tour_never_longer_than_the_start(n, density, radius):
+    """Permutation from 0; its reported length is the scalar legs' sum; no longer."""
+    points = random_instance(n, density, seed=n) * radius
+    sequence, headings = start(points, radius)
+    before = sum(leg_lengths(points, sequence, headings, radius))
+    result = improve_tour(points, sequence, headings, radius, deadline=Deadline(0.3), seed=1)
+    assert result.sequence[0] == 0 and sorted(result.sequence) == list(range(n))
+    after = sum(leg_lengths(points, result.sequence, result.headings, radius))
+    assert result.cost == pytest.approx(after, rel=1e-9)
+    assert after <= before * (1 + 1e-12)
+    # The Euclidean tour's quick headings leave percents on the table everywhere.
+    assert after < 0.99 * before
+
+
+def test_hard_instances(hard_instance):
+    sequence, headings = start(hard_instance)
+    before = sum(leg_lengths(hard_instance, sequence, headings))
+    result = improve_tour(hard_instance, sequence, headings, deadline=Deadline(0.2), seed=2)
+    assert sorted(result.sequence) == list(range(len(hard_instance)))
+    after = sum(leg_lengths(hard_instance, result.sequence, result.headings))
+    assert result.cost == pytest.approx(after, rel=1e-9, abs=1e-12)
+    assert after <= before * (1 + 1e-12) + 1e-12
+
+
+def best_two_opt_gain(points, sequence, headings):
+    """Largest gain of one 2-opt move (stretch reversed, its headings turned): brute force."""
+    n = len(sequence)
+    total = sum(leg_lengths(points, sequence, headings))
+    best = 0.0
+    for i in range(n):
+        for j in range(i + 2, n if i > 0 else n - 1):
+            order = np.concatenate([sequence[:i + 1], sequence[i + 1:j + 1][::-1],
+                                    sequence[j + 1:]])
+            turned = np.concatenate([headings[:i + 1], headings[i + 1:j + 1][::-1] + math.pi,
+                                     headings[j + 1:]])
+            best = max(best, total - sum(leg_lengths(points, order, turned)))
+    return best
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_the_descent_ends_at_a_two_opt_optimum(seed):
+    """With 11 targets every target is a candidate of every other: no 2-opt move is left."""
+    points = random_instance(11, 1.0, seed=seed)
+    sequence, headings = start(points)
+    result = improve_tour(points, sequence, headings, iterate=False)
+    assert best_two_opt_gain(points, result.sequence, result.headings) <= 1e-7 * result.cost
+
+
+def test_each_heading_is_locally_optimal_against_its_legs():
+    """Turning any one heading by a small angle either way lengthens the tour."""
+    points = random_instance(30, 1.0, seed=4)
+    sequence, headings = start(points)
+    result = improve_tour(points, sequence, headings, iterate=False)
+    total = sum(leg_lengths(points, result.sequence, result.headings))
+    for i in range(30):
+        for delta in (1e-3, -1e-3):
+            turned = result.headings.copy()
+            turned[i] += delta
+            assert sum(leg_lengths(points, result.sequence, turned)) >= total - 1e-9
+
+
+def test_kicks_only_ever_keep_shorter_tours():
+    """The iterated search starts at the descent's optimum and never ends above it."""
+    points = random_instance(80, 1.0, seed=5)
+    sequence, headings = start(points)
+    descent = improve_tour(points, sequence, headings, iterate=False)
+    iterated = improve_tour(points, sequence, headings, deadline=Deadline(0.5), seed=0)
+    assert iterated.kicks > 0
+    assert iterated.cost <= descent.cost * (1 + 1e-12)
+    assert iterated.cost == pytest.approx(sum(leg_lengths(points, iterated.sequence,
+                                                          iterated.headings)), rel=1e-9)
+
+
+def test_the_deadline_and_cancel_end_it():
+    points = random_instance(2000, 1.0, seed=6)
+    sequence, headings = etsp_sequence(points), np.zeros(2000)
+    improve_tour(points[:20], np.arange(20), np.zeros(20), deadline=Deadline(0.05))
+    for deadline in (Deadline(0.2), Deadline(None, lambda: True)):
+        t0 = time.perf_counter()
+        result = improve_tour(points, sequence, headings, deadline=deadline)
+        assert time.perf_counter() - t0 < 0.2 + 1.0
+        assert sorted(result.sequence) == list(range(2000))
+
+
+def test_a_search_round_reheads_then_searches():
+    """The bound holds for the start's sequence; the search ends no longer than IRIS."""
+    points = random_instance(40, 1.0, seed=7)
+    sequence, headings = start(points)
+    solution, result = search_round(points, sequence, headings, 1.0, Deadline(0.5), seed=0)
+    assert solution.lower_bound <= sum(leg_lengths(points, sequence, solution.headings))
+    assert result.cost <= solution.cost * (1 + 1e-12)
+    assert result.cost == pytest.approx(sum(leg_lengths(points, result.sequence,
+                                                        result.headings)), rel=1e-9)
+
+
+def test_an_untimed_round_is_reproducible():
+    points = random_instance(40, 1.0, seed=8)
+    sequence, headings = start(points)
+    first, second = (search_round(points, sequence, headings, 1.0, Deadline(60.0), seed=s,
+                                  timed=False)[1] for s in (0, 1))
+    np.testing.assert_array_equal(first.sequence, second.sequence)
+    np.testing.assert_array_equal(first.headings, second.headings)
+
+
+def test_the_background_search_improves_a_posted_tour_and_stops():
+    points = random_instance(60, 1.0, seed=9)
+    sequence, headings = start(points)
+    cost = sum(leg_lengths(points, sequence, headings))
+    search = BackgroundSearch(points, 1.0, sequence, headings, cost,
+                              time.perf_counter() + 0.6, seed=0)
+    time.sleep(0.8)
+    t0 = time.perf_counter()
+    search.close()
+    assert time.perf_counter() - t0 < 0.5
+    better_sequence, better_headings = search.take()
+    assert sorted(better_sequence) == list(range(60))
+    assert sum(leg_lengths(points, better_sequence, better_headings)) < cost
+    assert search.take() is None
+
+
+def test_close_stops_the_background_search_early_and_reraises_its_error():
+    points = random_instance(300, 1.0, seed=10)
+    sequence, headings = etsp_sequence(points), np.zeros(300)
+    search = BackgroundSearch(points, 1.0, sequence, headings, math.inf,
+                              time.perf_counter() + 30.0)
+    time.sleep(0.2)
+    t0 = time.perf_counter()
+    search.close()
+    assert time.perf_counter() - t0 < 0.5
+    broken = BackgroundSearch(points, 1.0, sequence[:10], headings, 1.0,
+                              time.perf_counter() + 30.0)
+    with pytest.raises(ValueError, match='sequence'):
+        broken.close()

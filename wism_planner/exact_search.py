@@ -1,0 +1,554 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Local search on true Dubins lengths: the memetic step after the surrogate EA.
+
+The state is a closed tour with a heading at every target; a move's gain is measured
+by the Dubins lengths of the legs it changes.  Driven backwards, a Dubins path is a
+forward path between the same points with both headings turned by pi, so
+``L((a, ha), (b, hb)) = L((b, hb + pi), (a, ha + pi))``: reversing a stretch of the
+tour and turning its headings by pi changes only the two legs at its ends (2-opt).
+Or-opt moves a stretch of 1-3 targets between two others, either way round (a
+single target gets its best sampled heading for the new place); a heading move
+re-optimises one heading against its two legs.  Don't-look bits restart only the
+targets around an accepted move.  Iterated local search kicks the local optimum by a
+double bridge inside a small window and keeps the result only if it is shorter.
+Every accepted move shortens the tour, so the result is never longer than the input.
+"""
+
+import math
+import threading
+import time
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from .budget import Deadline
+from .dtp import DTPSolution, solve_dtp
+from .dubins import _mod2pi, dubins_length_kernel
+from .etsp import _move_segment, neighbour_lists, next_active, reverse_stretch, start_at_zero
+
+# Nearest neighbours per target tried as new adjacencies.
+_NEIGHBOURS = 10
+# Headings sampled per circle for a relocated target, and for a heading move before its
+# step-halving refinement (which stops at _MIN_STEP rad).
+_SAMPLES = 8
+_MIN_STEP = 1e-5
+# Smallest gain accepted (unit radius), and the smallest gain of a heading move that
+# makes its neighbours active again (smaller ones are kept without: they would ripple
+# along the tour for a few nanometres).
+_EPS = 1e-9
+_HEADING_GAIN = 1e-6
+# Targets spanned by a kick's double bridge, at most.
+_KICK_WINDOW = 12
+# Targets examined per kernel call of the first descent, and kicks per call of the
+# iterated search, before the deadline is checked again (a few milliseconds).
+_CHUNK_STEPS = 100
+_CHUNK_KICKS = 4
+# A round of search_round: IRIS to this resolution and gap, in at most this share of
+# the round, re-heads the tour; the local search goes on from its headings.
+_ROUND_K_MAX = 256
+_ROUND_GAP = 2e-3
+_ROUND_IRIS_SHARE = 0.2
+PI = math.pi
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _leg(pts, a, ha, b, hb):
+    return dubins_length_kernel(pts[a, 0], pts[a, 1], ha, pts[b, 0], pts[b, 1], hb, 1.0)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _dist(pts, a, b):
+    return math.hypot(pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1])
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _direction(pts, a, b):
+    return math.atan2(pts[b, 1] - pts[a, 1], pts[b, 0] - pts[a, 0])
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _place(pts, x, hx, t, y, hy, current):
+    """
+    Return (cost, heading) of the best sampled heading of t between x and y.
+
+    The candidates: the chord directions around t and _SAMPLES headings around the
+    circle from ``current``; the legs x -> t -> y with x's and y's headings fixed.
+    """
+    best_h = current
+    best = _leg(pts, x, hx, t, current) + _leg(pts, t, current, y, hy)
+    for k in range(_SAMPLES + 2):
+        if k == 0:
+            h = _direction(pts, x, y)
+        elif k == 1:
+            h = _direction(pts, x, t)
+        elif k == 2:
+            h = _direction(pts, t, y)
+        else:
+            # current + pi among them (_SAMPLES even): the target driven the other way.
+            h = current + (k - 2) * (2.0 * PI / _SAMPLES)
+        cost = _leg(pts, x, hx, t, h) + _leg(pts, t, h, y, hy)
+        if cost < best:
+            best = cost
+            best_h = h
+    return best, _mod2pi(best_h)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _refine(pts, x, hx, t, y, hy, h, cost):
+    """Step-halving descent of t's heading from h (cost: its two legs); returns (cost, h)."""
+    step = PI / _SAMPLES
+    while step >= _MIN_STEP:
+        moved = False
+        for sign in (1.0, -1.0):
+            trial = h + sign * step
+            value = _leg(pts, x, hx, t, trial) + _leg(pts, t, trial, y, hy)
+            if value < cost - 1e-13:
+                cost = value
+                h = trial
+                moved = True
+                break
+        if not moved:
+            step *= 0.5
+    return cost, _mod2pi(h)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _reheading(pts, tour, pos, head, t):
+    """Give t its best heading against its two legs; return the gain (>= 0)."""
+    n = tour.shape[0]
+    i = pos[t]
+    x = tour[(i - 1) % n]
+    y = tour[(i + 1) % n]
+    before = _leg(pts, x, head[x], t, head[t]) + _leg(pts, t, head[t], y, head[y])
+    cost, h = _place(pts, x, head[x], t, y, head[y], head[t])
+    cost, h = _refine(pts, x, head[x], t, y, head[y], h, cost)
+    if cost < before - _EPS:
+        head[t] = h
+        return before - cost
+    return 0.0
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _heading_move(pts, tour, pos, head, t):
+    """Re-head t; True if that gained at least _HEADING_GAIN (then its legs changed)."""
+    return _reheading(pts, tour, pos, head, t) >= _HEADING_GAIN
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _reverse(tour, pos, head, first, last):
+    """Reverse positions first..last (or the other side) and turn their headings by pi."""
+    n = tour.shape[0]
+    inner = (last - first) % n + 1
+    # reverse_stretch reverses the shorter side: that side's headings turn.
+    if 2 * inner > n:
+        start, count = (last + 1) % n, n - inner
+    else:
+        start, count = first, inner
+    for k in range(count):
+        t = tour[(start + k) % n]
+        head[t] = _mod2pi(head[t] + PI)
+    reverse_stretch(tour, pos, first, last)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _activate_around(tour, pos, active, t):
+    n = tour.shape[0]
+    i = pos[t]
+    for k in (-1, 0, 1):
+        active[tour[(i + k) % n]] = True
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _two_opt(pts, tour, pos, head, neighbours, a, touched):
+    """
+    Apply the first improving 2-opt move that makes a neighbour adjacent to a.
+
+    ``touched`` receives the move's four ends.
+    """
+    n = tour.shape[0]
+    i = pos[a]
+    for direction in (1, -1):
+        b = tour[(i + direction) % n]
+        # The leg between a and b, in tour order.
+        old_ab = _leg(pts, a, head[a], b, head[b]) if direction == 1 else \
+            _leg(pts, b, head[b], a, head[a])
+        for m in range(neighbours.shape[1]):
+            c = neighbours[a, m]
+            j = pos[c]
+            d = tour[(j + direction) % n]
+            if c == b or d == a:
+                continue
+            if direction == 1:
+                # ... a b ... c d ...  ->  ... a c^ ... b^ d ...
+                old = old_ab + _leg(pts, c, head[c], d, head[d])
+                if old - _dist(pts, a, c) - _dist(pts, b, d) <= _EPS:
+                    continue
+                new = _leg(pts, a, head[a], c, head[c] + PI) + \
+                    _leg(pts, b, head[b] + PI, d, head[d])
+                if new < old - _EPS:
+                    _reverse(tour, pos, head, (i + 1) % n, j)
+                    touched[:] = np.array([a, b, c, d, a, c])
+                    return True
+            else:
+                # ... d c ... b a ...  ->  ... d b^ ... c^ a ...
+                old = old_ab + _leg(pts, d, head[d], c, head[c])
+                if old - _dist(pts, a, c) - _dist(pts, b, d) <= _EPS:
+                    continue
+                new = _leg(pts, d, head[d], b, head[b] + PI) + \
+                    _leg(pts, c, head[c] + PI, a, head[a])
+                if new < old - _EPS:
+                    _reverse(tour, pos, head, j, (i - 1) % n)
+                    touched[:] = np.array([a, b, c, d, a, c])
+                    return True
+    return False
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
+    """
+    Apply the first improving move of the stretch of 1-3 targets starting at a.
+
+    The stretch goes between a neighbour c of one of its ends and c's successor,
+    either way round; a single target takes its best sampled heading there.
+    ``touched`` receives the targets whose legs changed (6 of them).
+    """
+    n = tour.shape[0]
+    first = pos[a]
+    for length in range(1, 4):
+        if length > n - 3:
+            break
+        last = (first + length - 1) % n
+        p = tour[(first - 1) % n]
+        q = tour[(last + 1) % n]
+        s0 = tour[first]
+        s1 = tour[last]
+        removal = _leg(pts, p, head[p], s0, head[s0]) + _leg(pts, s1, head[s1], q, head[q]) - \
+            _leg(pts, p, head[p], q, head[q])
+        if removal <= _EPS:
+            continue
+        for end in range(1 if length == 1 else 2):
+            e = s0 if end == 0 else s1
+            for m in range(neighbours.shape[1]):
+                c = neighbours[e, m]
+                jc = pos[c]
+                if (jc - first) % n < length:
+                    continue
+                cn = tour[(jc + 1) % n]
+                if (pos[cn] - first) % n < length:
+                    continue
+                base = _leg(pts, c, head[c], cn, head[cn])
+                if _dist(pts, c, e) + _dist(pts, e, cn) - base >= removal and length == 1:
+                    continue
+                if length == 1:
+                    cost, h = _place(pts, c, head[c], s0, cn, head[cn], head[s0])
+                    if removal - (cost - base) > _EPS:
+                        _move_segment(tour, pos, first, 1, c, False, scratch)
+                        head[s0] = h
+                        touched[:] = np.array([p, q, s0, s0, c, cn])
+                        return True
+                    continue
+                keep = _leg(pts, c, head[c], s0, head[s0]) + \
+                    _leg(pts, s1, head[s1], cn, head[cn]) - base
+                turn = _leg(pts, c, head[c], s1, head[s1] + PI) + \
+                    _leg(pts, s0, head[s0] + PI, cn, head[cn]) - base
+                if removal - min(keep, turn) > _EPS:
+                    flip = turn < keep
+                    if flip:
+                        for k in range(length):
+                            t = tour[(first + k) % n]
+                            head[t] = _mod2pi(head[t] + PI)
+                    _move_segment(tour, pos, first, length, c, flip, scratch)
+                    touched[:] = np.array([p, q, s0, s1, c, cn])
+                    return True
+    return False
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratch, touched,
+             moves):
+    """
+    Apply improving moves from active targets; True once none is active.
+
+    ``moves[0]`` counts the moves made (heading moves included).
+
+    For each active target: a 2-opt move, else an Or-opt move, else a better
+    heading; after a move the targets around its changed legs are re-headed and
+    made active.
+    """
+    for _ in range(max_steps):
+        a = next_active(active, cursor)
+        if a < 0:
+            return True
+        if _two_opt(pts, tour, pos, head, neighbours, a, touched) or \
+                _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
+            for t in touched:
+                _reheading(pts, tour, pos, head, t)
+                active[t] = True
+            moves[0] += 1
+            continue
+        if _heading_move(pts, tour, pos, head, a):
+            _activate_around(tour, pos, active, a)
+            moves[0] += 1
+            continue
+        active[a] = False
+    return False
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _tour_cost(pts, tour, head):
+    n = tour.shape[0]
+    total = 0.0
+    for i in range(n):
+        a = tour[i]
+        b = tour[(i + 1) % n]
+        total += _leg(pts, a, head[a], b, head[b])
+    return total
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _next_random(state):
+    """xorshift64*: advance ``state[0]``; return a uniform integer in [0, 2^53)."""
+    x = state[0]
+    x ^= x >> np.uint64(12)
+    x ^= x << np.uint64(25)
+    x ^= x >> np.uint64(27)
+    state[0] = x
+    return np.int64((x * np.uint64(2685821657736338717)) >> np.uint64(11))
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _double_bridge(tour, pos, state, window, scratch):
+    """
+    Swap two adjacent stretches inside a random window: A B C D -> A C B D.
+
+    Returns (start, u, v): A ends at position ``start``, B held ``u`` targets and C
+    ``v - u``.
+    """
+    n = tour.shape[0]
+    start = _next_random(state) % n
+    span = min(window, n - 1)
+    # Cut points 0 < u < v <= span: stretch B = (start+1 .. start+u), C = (.. start+v).
+    u = 1 + _next_random(state) % (span - 1)
+    v = u + 1 + _next_random(state) % (span - u)
+    for k in range(v - u):
+        scratch[k] = tour[(start + u + 1 + k) % n]
+    for k in range(u):
+        scratch[v - u + k] = tour[(start + 1 + k) % n]
+    for k in range(v):
+        t = scratch[k]
+        at = (start + 1 + k) % n
+        tour[at] = t
+        pos[t] = at
+    return start, u, v
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, best_cost,
+             scratch, touched, saved_tour, saved_head, moves):
+    """
+    Kick, descend, keep if shorter: ``kicks`` times; returns (cost, kicks kept).
+
+    The tour enters at a local optimum of cost ``best_cost`` and leaves at the best
+    one found.
+    """
+    n = tour.shape[0]
+    kept = 0
+    window = min(_KICK_WINDOW, n - 1)
+    for _ in range(kicks):
+        saved_tour[:] = tour
+        saved_head[:] = head
+        start, u, v = _double_bridge(tour, pos, state, window, scratch)
+        active[:] = False
+        # The ends of the three new legs.
+        for k in (0, 1, v - u, v - u + 1, v, v + 1):
+            t = tour[(start + k) % n]
+            _reheading(pts, tour, pos, head, t)
+            active[t] = True
+        while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
+                           touched, moves):
+            pass
+        cost = _tour_cost(pts, tour, head)
+        if cost < best_cost - _EPS:
+            best_cost = cost
+            kept += 1
+        else:
+            tour[:] = saved_tour
+            head[:] = saved_head
+            for i in range(n):
+                pos[tour[i]] = i
+    return best_cost, kept
+
+
+class SearchResult(NamedTuple):
+    """A tour improved on true lengths: sequence from 0, headings, length (m), kicks."""
+
+    sequence: np.ndarray
+    headings: np.ndarray
+    cost: float
+    kicks: int
+    improvements: int
+
+
+def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
+                 deadline: Deadline | None = None, seed=None, iterate: bool = True,
+                 max_kicks: int | None = None) -> SearchResult:
+    """
+    Return the tour (``headings`` in sequence order) improved on true lengths.
+
+    Descends to a local optimum of the 2-opt, Or-opt and heading moves and then, with
+    ``iterate``, kicks and descends again until ``deadline`` expires (or after
+    ``max_kicks`` kicks); never longer than the input.  Sets of fewer than 5 targets
+    are returned as they are.
+    """
+    r = float(turning_radius)
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64) / r)
+    tour = np.array(sequence, dtype=np.int64)
+    n = len(tour)
+    head = np.empty(n)
+    head[tour] = np.mod(np.asarray(headings, dtype=np.float64), 2.0 * math.pi)
+    deadline = deadline or Deadline()
+    if n < 5:
+        tour = start_at_zero(tour)
+        return SearchResult(tour, head[tour], _tour_cost(pts, tour, head) * r, 0, 0)
+    pos = np.empty(n, dtype=np.int64)
+    pos[tour] = np.arange(n)
+    neighbours = neighbour_lists(pts, _NEIGHBOURS)
+    active = np.ones(n, dtype=np.bool_)
+    cursor = np.zeros(1, dtype=np.int64)
+    scratch = np.empty(n, dtype=np.int64)
+    touched = np.empty(6, dtype=np.int64)
+    start_cost = _tour_cost(pts, tour, head)
+    start_tour, start_head = tour.copy(), head.copy()
+    moves = np.zeros(1, dtype=np.int64)
+    swept_at = -1
+    converged = False
+    while not deadline.expired():
+        if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS, scratch,
+                    touched, moves):
+            # A target is left inactive when only a neighbour's heading moved a little:
+            # sweep all until one whole sweep makes no move.
+            if moves[0] == swept_at:
+                converged = True
+                break
+            swept_at = moves[0]
+            active[:] = True
+    cost = _tour_cost(pts, tour, head)
+    kicks = kept = 0
+    # Kicks go on until the deadline: without one there is no end.
+    if converged and iterate and (math.isfinite(deadline.end) or max_kicks is not None):
+        # Any seed numpy takes (None, int, SeedSequence, Generator); xorshift needs one bit.
+        state = np.array([np.random.default_rng(seed).integers(1, 2**63)], dtype=np.uint64)
+        saved_tour = np.empty_like(tour)
+        saved_head = np.empty_like(head)
+        while not deadline.expired() and (max_kicks is None or kicks < max_kicks):
+            chunk = _CHUNK_KICKS if max_kicks is None else min(_CHUNK_KICKS, max_kicks - kicks)
+            cost, more = _iterate(pts, tour, pos, head, neighbours, active, cursor, chunk,
+                                  state, cost, scratch, touched, saved_tour, saved_head, moves)
+            kept += more
+            kicks += chunk
+    if not cost < start_cost:
+        tour, head, cost = start_tour, start_head, start_cost
+    tour = start_at_zero(tour)
+    return SearchResult(tour, head[tour], cost * r, kicks, kept)
+
+
+def search_round(points, sequence, headings, turning_radius: float, deadline: Deadline,
+                 seed=None, timed: bool = True) -> tuple[DTPSolution, SearchResult]:
+    """
+    Return (IRIS solution, search result) of one round on the tour, within ``deadline``.
+
+    IRIS re-heads ``sequence`` globally from ``headings`` (its bound holds for that
+    sequence), then :func:`improve_tour` goes on from its headings.  Untimed
+    (``timed`` False: a result that must not depend on timing), IRIS runs to its gap
+    and the local search only descends.
+    """
+    limit = max(_ROUND_IRIS_SHARE * deadline.remaining(), 1e-4) if timed else None
+    solution = solve_dtp(points, sequence, turning_radius=turning_radius, k_max=_ROUND_K_MAX,
+                         gap_tolerance=_ROUND_GAP, time_limit=limit,
+                         should_stop=deadline.cancelled, initial_headings=headings)
+    result = improve_tour(points, sequence, solution.headings, turning_radius,
+                          deadline=deadline, seed=seed, iterate=timed)
+    return solution, result
+
+
+class BackgroundSearch:
+    """
+    Rounds of :func:`search_round` on a thread of their own, beside another search.
+
+    The kernels release the GIL, so the thread takes a second core.  ``post`` hands
+    it a shorter tour to continue from; ``take`` returns its newest improvement
+    once.  It stops at ``end`` (a ``time.perf_counter()`` value) or on ``close``,
+    which re-raises an error of the thread.
+    """
+
+    def __init__(self, points, turning_radius: float, sequence, headings, cost: float,
+                 end: float, seed=None, round_seconds: float = 0.5):
+        self._points = points
+        self._r = turning_radius
+        self._start = (np.array(sequence), np.array(headings), float(cost))
+        self._posted = None
+        self._fresh = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._deadline = Deadline(max(end - time.perf_counter(), 0.0), self._stop.is_set)
+        self._rng = np.random.default_rng(seed)
+        self._round_seconds = round_seconds
+        self._error = None
+        self._thread = threading.Thread(target=self._run, name='wism_local_search',
+                                        daemon=True)
+        self._thread.start()
+
+    def post(self, sequence, headings, cost: float) -> None:
+        """Offer a tour; the next round starts from it if it is shorter than its own."""
+        with self._lock:
+            self._posted = (np.array(sequence), np.array(headings), float(cost))
+
+    def take(self):
+        """Return (sequence, headings) of the newest improvement not taken yet, or None."""
+        with self._lock:
+            fresh, self._fresh = self._fresh, None
+        return fresh
+
+    def close(self) -> None:
+        """Stop the thread and wait for it (one kernel chunk); re-raise its error."""
+        self._stop.set()
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def _run(self):
+        try:
+            sequence, headings, cost = self._start
+            while not self._deadline.expired():
+                with self._lock:
+                    posted, self._posted = self._posted, None
+                if posted is not None and posted[2] < cost:
+                    sequence, headings, cost = posted
+                rounds = self._deadline.until(time.perf_counter() + max(
+                    self._round_seconds, self._deadline.remaining() / 4))
+                solution, result = search_round(self._points, sequence, headings, self._r,
+                                                rounds, self._rng)
+                for tour in ((sequence, solution.headings, solution.cost),
+                             (result.sequence, result.headings, result.cost)):
+                    if tour[2] < cost:
+                        sequence, headings, cost = tour
+                        with self._lock:
+                            self._fresh = (sequence, headings)
+        except Exception as error:  # noqa: B902 - re-raised in the caller's thread
+            self._error = error
