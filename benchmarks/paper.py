@@ -31,6 +31,7 @@ A short subset: `python benchmarks/paper.py --n 100 --density 1 --instances 3 --
 """
 
 import argparse
+import ast
 import csv
 import os
 from pathlib import Path
@@ -48,10 +49,21 @@ FIELDS = ('n', 'density', 'instance', 'run', 'method', 'time_limit', 'time', 'co
 
 
 def method_call(name):
-    """'sa8' -> ('sa', {'samples': 8}); other names pass through."""
+    """
+    Return (method, options) of a method name.
+
+    'sa8' -> ('sa', {'samples': 8}); 'awism-ea:local_search_share=0.3,k_max=256' ->
+    ('awism-ea', {'local_search_share': 0.3, 'k_max': 256}) (plan_tour's options, values
+    as Python literals); other names pass through.
+    """
     if name.startswith('sa') and name[2:].isdigit():
         return 'sa', {'samples': int(name[2:])}
-    return name, {}
+    method, _, settings = name.partition(':')
+    options = {}
+    for setting in filter(None, settings.split(',')):
+        key, _, value = setting.partition('=')
+        options[key] = ast.literal_eval(value)
+    return method, options
 
 
 # Methods whose kernels this process has loaded (or compiled).
@@ -162,7 +174,8 @@ def main():
     parser.add_argument('--instances', type=int, default=10)
     parser.add_argument('--runs', type=int, default=10)
     parser.add_argument('--methods', nargs='+', default=['wism-ea', 'iwism-ea', 'aa', 'sa8'],
-                        help='methods; saK is SA with K headings (the baseline always runs)')
+                        help='methods; saK is SA with K headings, METHOD:OPTION=VALUE,... a '
+                             'method with plan_tour options (the baseline always runs)')
     parser.add_argument('--time-limits', type=float, nargs='+', default=[1, 10, 60, 600])
     parser.add_argument('--paper-timing', action='store_true',
                         help='EA for the whole limit, then the final IRIS to completion')
