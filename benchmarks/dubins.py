@@ -14,7 +14,7 @@
 
 
 """
-Dubins kernel speed: ns per evaluation of the batch kernel (one thread) and of OMPL.
+Dubins kernel speed: ns per evaluation of the batch and scalar kernels and of OMPL.
 
 Also measures the numba compile time of the whole geometric core, cold (an empty
 cache directory, in a fresh interpreter) and from the cache.  Prints its figures.
@@ -27,9 +27,10 @@ import sys
 import tempfile
 import time
 
+import numba as nb
 import numpy as np
 
-from wism_planner.dubins import dubins_lengths, dubins_lengths_kernel
+from wism_planner.dubins import dubins_length_kernel, dubins_lengths, dubins_lengths_kernel
 
 WARM_UP = """
 import time
@@ -43,6 +44,15 @@ solve_dtp(np.random.default_rng(0).uniform(-2, 2, (6, 2)), np.arange(6))
 solve_dtp(np.random.default_rng(0).uniform(-2, 2, (6, 2)), np.arange(6), closed=False)
 print(time.perf_counter() - t0)
 """
+
+
+@nb.njit(nogil=True, error_model='numpy')
+def _scalar_loop(x1, y1, t1, x2, y2, t2):
+    """Sum the lengths one scalar call at a time, as the local search and the DIP call it."""
+    total = 0.0
+    for i in range(x1.shape[0]):
+        total += dubins_length_kernel(x1[i], y1[i], t1[i], x2[i], y2[i], t2[i], 1.0)
+    return total
 
 
 def compile_seconds(cache_dir):
@@ -69,7 +79,12 @@ def main():
     out = np.empty(n)
     kernel = []
     api = []
+    scalar = []
+    _scalar_loop(*(c[:10] for c in columns))
     for _ in range(args.repeats):
+        t = time.perf_counter()
+        _scalar_loop(*columns)
+        scalar.append(time.perf_counter() - t)
         t = time.perf_counter()
         dubins_lengths_kernel(*columns, 1.0, out)
         kernel.append(time.perf_counter() - t)
@@ -80,6 +95,8 @@ def main():
           f'(best of {args.repeats}, {n} pairs, one thread)')
     print(f'dubins_lengths (N x 3 arrays, incl. validation and copies): '
           f'{1e9 * min(api) / n:.1f} ns per evaluation')
+    print(f'scalar kernel (dubins_length_kernel called in a numba loop, not vectorised): '
+          f'{1e9 * min(scalar) / n:.1f} ns per evaluation')
 
     try:
         from ompl import base as ob
