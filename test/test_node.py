@@ -327,12 +327,18 @@ def test_a_new_set_preempts_and_a_parameter_change_applies_to_the_next_run(ros):
     assert len(probe.inbox['path']) == 1
 
 
-def test_cancel_mid_run_publishes_nothing(ros):
+@pytest.mark.parametrize('threads', [1, 2])
+def test_cancel_mid_run_publishes_nothing(ros, threads):
     """~/cancel stops a running plan: success, no path; a second cancel has nothing."""
-    planner, probe = ros(time_limit=20.0)
+    planner, probe = ros(time_limit=20.0, threads=threads)
     probe.wait_ready()
     probe.publish(random_instance(100, 1.0, seed=6))
     assert probe.spin_until(lambda: probe.inbox['best_cost'], 10.0)
+    # Both search threads run now (numba releases the GIL): parameters still answer.
+    probe.spin_for(1.0)
+    t0 = time.monotonic()
+    assert planner.set_parameters([Parameter('cost_rate', value=5.0)])[0].successful
+    assert time.monotonic() - t0 < 0.5
     t0 = time.monotonic()
     result = probe.cancel()
     assert result.success

@@ -18,11 +18,13 @@ The planner front end: ``plan_tour`` and its result, ``Tour``.
 
 Methods (``method=``):
 
-- ``'awism-ea'`` (the default): anytime WiSM-EA: our Euclidean tour as incumbent,
-  improved by 2-opt on the surrogate; that optimum, the incumbent and random
-  permutations start the EA, LKH runs in a child process meanwhile (its tour joins
-  the population when it arrives), and the EA's best gets another 2-opt; from 2000
-  targets on, the 2-opt optimum goes straight to the final IRIS;
+- ``'awism-ea'`` (the default): anytime memetic WiSM-EA: our Euclidean tour as
+  incumbent, improved by 2-opt on the surrogate; that optimum, the incumbent and
+  random permutations start the EA, LKH runs in a child process meanwhile (its tour
+  joins the population when it arrives), and the EA's best gets another 2-opt; then
+  the shortest tour so far is improved on true Dubins lengths
+  (:mod:`~wism_planner.exact_search`, ``local_search_share`` of the search time);
+  from 2000 targets on, the EA is left out;
 - ``'wism-ea'``: the paper's WiSM-EA: the EA over sequences from random permutations
   with the windowing surrogate as fitness, then IRIS headings for the best sequence;
 - ``'iwism-ea'``: the same, the initial population being the Euclidean TSP tour;
@@ -36,7 +38,8 @@ Methods (``method=``):
 
 Every run goes through the same phases on one :class:`~wism_planner.budget.Deadline`:
 construct (our Euclidean tour, then quick IRIS headings: the incumbent, within
-milliseconds), lkh, search (the EA), final (IRIS on the search's pick, or else the
+milliseconds), lkh, search (the EA), memetic (awism-ea's local search on true
+lengths), final (IRIS on the search's pick, or else the
 incumbent's sequence, to the gap or the deadline).  ``time_limit`` is the whole
 budget: the EA stops early enough for the final IRIS to finish within it.
 """
@@ -54,6 +57,7 @@ from .dtp import IrisParameters, relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
+from .exact_search import BackgroundSearch, improve_tour, search_round
 from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .validation import (check_options, check_points, check_positive_number, Flag, Interval,
@@ -65,11 +69,12 @@ METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea',
 DEFAULT_METHOD = 'awism-ea'
 EA_METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea')
 SURROGATE_METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea')
-PHASES = ('construct', 'lkh', 'search', 'final')
+PHASES = ('construct', 'lkh', 'search', 'memetic', 'final')
 # The phases each method reports through on_progress, in order ('lkh' only when LKH's
 # tour arrives in time; 'aa' and 'sa' report none).
 METHOD_PHASES = {
-    **dict.fromkeys(('awism-ea', 'iwism-ea', 'mwism-ea'), PHASES),
+    'awism-ea': PHASES,
+    **dict.fromkeys(('iwism-ea', 'mwism-ea'), ('construct', 'lkh', 'search', 'final')),
     **dict.fromkeys(('wism-ea', 'wiris-ea', 'iris-ea'), ('construct', 'search', 'final')),
     'baseline': ('construct', 'lkh', 'final'), 'aa': (), 'sa': (),
 }
@@ -115,12 +120,28 @@ class SearchLimits:
 
 
 @dataclass(frozen=True)
+class MemeticParameters:
+    """awism-ea's local search on true Dubins lengths after the surrogate EA."""
+
+    local_search_share: float = option(
+        0.5, 'Share of the search time (awism-ea) for the local search on true lengths '
+        'after the EA; 0 leaves it out', Interval(float, 0.0, 1.0))
+    threads: int = option(
+        1, "Threads of awism-ea's search: 2 also runs the local search on true lengths "
+        'beside the EA, on a second core', Interval(int, 1, 2))
+
+    def __post_init__(self):
+        check_options(self)
+
+
+@dataclass(frozen=True)
 class PlanParameters:
     """
     Every option of :func:`plan_tour`, with its default: the one place they are declared.
 
     Groups: ``ea`` (Algorithm 1), ``final`` (the final IRIS), ``fitness`` (the EA's
-    fitness), ``limits`` (caps besides the budget) and ``samples`` for ``'sa'``.
+    fitness), ``limits`` (caps besides the budget), ``memetic`` (awism-ea's local
+    search on true lengths) and ``samples`` for ``'sa'``.
     Option names are unique across groups: :meth:`replace` and ``plan_tour``'s keywords
     take them flat (``population_size=50``).  The ROS node's parameters, the YAML
     file and the CLI's flags are derived from these declarations.
@@ -130,6 +151,7 @@ class PlanParameters:
     final: IrisParameters = field(default_factory=IrisParameters)
     fitness: FitnessParameters = field(default_factory=FitnessParameters)
     limits: SearchLimits = field(default_factory=SearchLimits)
+    memetic: MemeticParameters = field(default_factory=MemeticParameters)
     samples: int = option(8, 'Headings per target of the sampling-based baseline (sa)',
                           Interval(int, 1, 4096))
 
@@ -180,10 +202,11 @@ class PlanParameters:
 
 
 _GROUPS = {'ea': EAParameters, 'final': IrisParameters, 'fitness': FitnessParameters,
-           'limits': SearchLimits}
+           'limits': SearchLimits, 'memetic': MemeticParameters}
 # The option groups each method reads ('samples' is a group of one).
 _METHOD_GROUPS = {
     **dict.fromkeys(EA_METHODS, ('ea', 'final', 'fitness', 'limits')),
+    'awism-ea': ('ea', 'final', 'fitness', 'limits', 'memetic'),
     'baseline': ('final',), 'aa': (), 'sa': ('samples',),
 }
 
@@ -259,7 +282,10 @@ _TRUE_LENGTH_SHARE = 0.03
 _LKH_WAIT_SHARE = {'baseline': 1.0, 'aa': 1.0, 'iwism-ea': 0.5, 'mwism-ea': 0.5}
 # awism-ea's 2-opt on the surrogate may take this share of the time left (it usually
 # converges much sooner: 0.2 s at n = 2000).
-_LOCAL_SEARCH_SHARE = 0.3
+_TWO_OPT_SHARE = 0.3
+# awism-ea's local search on true lengths works in rounds (IRIS, then the local search
+# from its headings) of at least this many seconds, a quarter of its time if longer.
+_MEMETIC_ROUND_SECONDS = 0.5
 # awism-ea leaves LKH out when the search has less than this many seconds per target:
 # LKH could not finish (with Delaunay candidates it takes about 1 ms per target).
 _LKH_SECONDS_PER_TARGET = 5e-4
@@ -756,11 +782,13 @@ class _Run:
             # of a second where the EA from permutations would need minutes.
             self.report('search')
             improved = surrogate_two_opt(evaluator['surrogate'], self.sequence,
-                                         self.deadline.share(_LOCAL_SEARCH_SHARE))
+                                         self.deadline.share(_TWO_OPT_SHARE))
             if self.n >= _IRIS_LARGE_N and not self.counted():
                 # At this size the EA barely moves in seconds while IRIS still shortens
-                # the tour by percents: the final IRIS gets the rest of the budget.
+                # the tour by percents: the local search on true lengths and the final
+                # IRIS get the rest of the budget.
                 self.pick = improved
+                self.memetic(seed, ea_end)
                 return
         per_target = _EA_SETUP_SECONDS_PER_TARGET if method in SURROGATE_METHODS else \
             _EXACT_SETUP_SECONDS_PER_TARGET
@@ -788,6 +816,12 @@ class _Run:
                 if lkh is not None and ea.population_size > 2:
                     population[-2] = lkh
         timed = not self.counted()
+        search_end = ea_end
+        if method == 'awism-ea' and not paper_timing:
+            # The EA explores; the local search on true lengths takes the rest.
+            now = time.perf_counter()
+            ea_end = now + (1.0 - self.params.memetic.local_search_share) * max(
+                search_end - now, 0.0)
         if method == 'awism-ea' and timed and \
                 self.deadline.until(ea_end).remaining() >= _LKH_SECONDS_PER_TARGET * self.n:
             self.start_lkh(self.deadline.until(ea_end))
@@ -799,9 +833,22 @@ class _Run:
             best['sequence'] = event.sequence
             self.report('search')
 
+        helper = None
+        if method == 'awism-ea' and timed and not paper_timing and \
+                self.params.memetic.threads > 1:
+            helper = BackgroundSearch(self.points, self.r, self.sequence, self.headings,
+                                      self.cost, ea_end, np.random.SeedSequence(seed).spawn(4)[3],
+                                      _MEMETIC_ROUND_SECONDS)
+
         def between_chunks():
-            # Runs between EA chunks: LKH's tour when it arrives, and now and then the
-            # true length of the EA's best (quick IRIS headings) for the incumbent.
+            # Runs between EA chunks: LKH's tour when it arrives (it joins the
+            # population), the local search's (the incumbent only: with e elite copies
+            # it would take the population over), and now and then the true length of
+            # the EA's best (quick IRIS headings) for the incumbent.
+            if helper is not None:
+                tour = helper.take()
+                if tour is not None:
+                    self.offer(*tour)
             if self._lkh is not None:
                 tour = self.lkh_tour(wait=False)
                 if tour is not None:
@@ -811,18 +858,28 @@ class _Run:
             if timed and candidate is not None and now >= best['next'] and \
                     not np.array_equal(candidate, best['measured']):
                 best['measured'] = candidate
-                self.quick_headings(candidate, share=_TRUE_LENGTH_SHARE)
+                if self.quick_headings(candidate, share=_TRUE_LENGTH_SHARE) and \
+                        helper is not None:
+                    helper.post(self.sequence, self.headings, self.cost)
                 spent = time.perf_counter() - now
                 best['next'] = time.perf_counter() + max(
                     _TRUE_LENGTH_PERIOD, spent * (1.0 - _TRUE_LENGTH_SHARE) / _TRUE_LENGTH_SHARE)
                 self.report('search')
             return None
 
-        result = evolve(population, ea, seed=seeds[1],
-                        deadline=self.deadline.until(ea_end).end,
-                        max_generations=max_generations, max_evaluations=max_evaluations,
-                        should_stop=self.deadline.cancelled, on_progress=on_progress,
-                        inject=between_chunks, **evaluator)
+        try:
+            result = evolve(population, ea, seed=seeds[1],
+                            deadline=self.deadline.until(ea_end).end,
+                            max_generations=max_generations, max_evaluations=max_evaluations,
+                            should_stop=self.deadline.cancelled, on_progress=on_progress,
+                            inject=between_chunks, **evaluator)
+        finally:
+            if helper is not None:
+                helper.close()
+        if helper is not None:
+            tour = helper.take()
+            if tour is not None:
+                self.offer(*tour)
         self.close()
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
@@ -841,7 +898,38 @@ class _Run:
                 if method == 'awism-ea':
                     # The EA's best is seldom a 2-opt optimum of its own fitness.
                     self.pick = surrogate_two_opt(evaluator['surrogate'], result.sequence,
-                                                  self.deadline.share(_LOCAL_SEARCH_SHARE))
+                                                  self.deadline.share(_TWO_OPT_SHARE))
+            if method == 'awism-ea' and not paper_timing:
+                self.memetic(seed, search_end)
+
+    def memetic(self, seed, end):
+        """
+        Improve the shortest tour so far on true lengths until ``end`` (awism-ea).
+
+        The search's pick gets quick headings first, so the local search starts from
+        whichever of it and the incumbent is shorter.  Rounds alternate IRIS on the
+        best tour (global headings for its sequence, from its own) and the local search
+        from there; the result becomes the final IRIS's pick.  A capped run (its result
+        must not depend on timing) has one round without kicks and an untimed IRIS.
+        """
+        if self.params.memetic.local_search_share <= 0.0 or self.deadline.expired():
+            return
+        self.report('memetic')
+        if self.pick is not None and not np.array_equal(self.pick, self.sequence):
+            self.quick_headings(self.pick, share=_QUICK_SHARE)
+        rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
+        deadline = self.deadline.until(end)
+        counted = self.counted()
+        while not deadline.expired():
+            rounds = deadline if counted else deadline.until(time.perf_counter() + max(
+                _MEMETIC_ROUND_SECONDS, deadline.remaining() / 4))
+            solution, result = search_round(self.points, self.sequence, self.headings, self.r,
+                                            rounds, rng, timed=not counted)
+            self.offer(self.sequence, solution.headings, solution.lower_bound)
+            self.offer(result.sequence, result.headings)
+            if counted:
+                break
+        self.pick = self.sequence
 
     def _fitness(self, method):
         """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
@@ -883,6 +971,10 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
         tour = plan_tour(points, time_limit=60.0, method=method)
     else:
         tour = plan_tour(points, time_limit=60.0, method=method, seed=0, k_max=8, **options)
+    if method == 'awism-ea':
+        # Its kicks (a capped run above only descends).
+        improve_tour(points, tour.sequence, tour.headings, deadline=Deadline(60.0),
+                     max_kicks=1)
     # The path of a published tour.
     tour.sample(0.5)
     return time.perf_counter() - t0
