@@ -125,10 +125,11 @@ class MemeticParameters:
 
     local_search_share: float = option(
         0.5, 'Share of the search time (awism-ea) for the local search on true lengths '
-        'after the EA; 0 leaves it out', Interval(float, 0.0, 1.0))
+        'after the EA (which keeps at least 2 ms per target); 0 leaves it out',
+        Interval(float, 0.0, 1.0))
     threads: int = option(
         1, "Threads of awism-ea's search: 2 also runs the local search on true lengths "
-        'beside the EA, on a second core', Interval(int, 1, 2))
+        'beside the EA, on a second core (no gain measured at n = 100)', Interval(int, 1, 2))
 
     def __post_init__(self):
         check_options(self)
@@ -286,6 +287,9 @@ _TWO_OPT_SHARE = 0.3
 # awism-ea's local search on true lengths works in rounds (IRIS, then the local search
 # from its headings) of at least this many seconds, a quarter of its time if longer.
 _MEMETIC_ROUND_SECONDS = 0.5
+# The EA keeps at least this many seconds per target of the search before the local
+# search's share applies (in short budgets the EA gains more per second: n = 500, 1 s).
+_EA_MIN_SECONDS_PER_TARGET = 2e-3
 # awism-ea leaves LKH out when the search has less than this many seconds per target:
 # LKH could not finish (with Delaunay candidates it takes about 1 ms per target).
 _LKH_SECONDS_PER_TARGET = 5e-4
@@ -818,10 +822,12 @@ class _Run:
         timed = not self.counted()
         search_end = ea_end
         if method == 'awism-ea' and not paper_timing:
-            # The EA explores; the local search on true lengths takes the rest.
+            # The EA explores; the local search on true lengths takes the rest, once
+            # the EA has had its minimum.
             now = time.perf_counter()
-            ea_end = now + (1.0 - self.params.memetic.local_search_share) * max(
-                search_end - now, 0.0)
+            search = max(search_end - now, 0.0)
+            ea_end = now + max((1.0 - self.params.memetic.local_search_share) * search,
+                               min(search, _EA_MIN_SECONDS_PER_TARGET * self.n))
         if method == 'awism-ea' and timed and \
                 self.deadline.until(ea_end).remaining() >= _LKH_SECONDS_PER_TARGET * self.n:
             self.start_lkh(self.deadline.until(ea_end))
@@ -904,29 +910,33 @@ class _Run:
 
     def memetic(self, seed, end):
         """
-        Improve the shortest tour so far on true lengths until ``end`` (awism-ea).
+        Improve the search's pick on true lengths until ``end`` (awism-ea).
 
-        The search's pick gets quick headings first, so the local search starts from
-        whichever of it and the incumbent is shorter.  Rounds alternate IRIS on the
-        best tour (global headings for its sequence, from its own) and the local search
-        from there; the result becomes the final IRIS's pick.  A capped run (its result
-        must not depend on timing) has one round without kicks and an untimed IRIS.
+        Rounds alternate IRIS (global headings for the sequence, from its own) and
+        the local search from there, on the pick (the EA's best; else the incumbent)
+        and then on each round's result; every tour is offered to the incumbent, which
+        becomes the final IRIS's pick.  A capped run (its result must not depend on
+        timing) has one round without kicks and an untimed IRIS.
         """
-        if self.params.memetic.local_search_share <= 0.0 or self.deadline.expired():
+        deadline = self.deadline.until(end)
+        if self.params.memetic.local_search_share <= 0.0 or deadline.expired():
+            # No time left for it: the pick stays the EA's.
             return
         self.report('memetic')
-        if self.pick is not None and not np.array_equal(self.pick, self.sequence):
-            self.quick_headings(self.pick, share=_QUICK_SHARE)
+        if self.pick is None:
+            sequence, headings = self.sequence, self.headings
+        else:
+            sequence, headings = self.pick, self.inherited_headings(self.pick)
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
-        deadline = self.deadline.until(end)
         counted = self.counted()
         while not deadline.expired():
             rounds = deadline if counted else deadline.until(time.perf_counter() + max(
                 _MEMETIC_ROUND_SECONDS, deadline.remaining() / 4))
-            solution, result = search_round(self.points, self.sequence, self.headings, self.r,
-                                            rounds, rng, timed=not counted)
-            self.offer(self.sequence, solution.headings, solution.lower_bound)
+            solution, result = search_round(self.points, sequence, headings, self.r, rounds,
+                                            rng, timed=not counted)
+            self.offer(sequence, solution.headings, solution.lower_bound)
             self.offer(result.sequence, result.headings)
+            sequence, headings = result.sequence, result.headings
             if counted:
                 break
         self.pick = self.sequence
