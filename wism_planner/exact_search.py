@@ -253,7 +253,13 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
                 if (pos[cn] - first) % n < length:
                     continue
                 base = _leg(pts, c, head[c], cn, head[cn])
-                if _dist(pts, c, e) + _dist(pts, e, cn) - base >= removal and length == 1:
+                # Legs are no shorter than their chords: a bound on the insertion's cost.
+                if length == 1:
+                    bound = _dist(pts, c, s0) + _dist(pts, s0, cn)
+                else:
+                    bound = min(_dist(pts, c, s0) + _dist(pts, s1, cn),
+                                _dist(pts, c, s1) + _dist(pts, s0, cn))
+                if bound - base >= removal:
                     continue
                 if length == 1:
                     cost, h = _place(pts, c, head[c], s0, cn, head[cn], head[s0])
