@@ -94,6 +94,7 @@ def test_the_descent_ends_at_a_two_opt_optimum(seed):
     points = random_instance(11, 1.0, seed=seed)
     sequence, headings = start(points)
     result = improve_tour(points, sequence, headings, iterate=False)
+    assert result.local_optimum
     assert best_two_opt_gain(points, result.sequence, result.headings) <= 1e-7 * result.cost
 
 
@@ -131,6 +132,8 @@ def test_the_deadline_and_cancel_end_it():
         result = improve_tour(points, sequence, headings, deadline=deadline)
         assert time.perf_counter() - t0 < 0.2 + 1.0
         assert sorted(result.sequence) == list(range(2000))
+    # Cancelled before the first move: no local optimum is claimed.
+    assert not result.local_optimum
 
 
 def test_a_search_round_reheads_then_searches():

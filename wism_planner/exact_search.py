@@ -402,13 +402,18 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
 
 
 class SearchResult(NamedTuple):
-    """A tour improved on true lengths: sequence from 0, headings, length (m), kicks."""
+    """
+    A tour improved on true lengths: sequence from 0, headings, length (m), kicks.
+
+    ``local_optimum`` says whether the descent finished (no move improves the tour).
+    """
 
     sequence: np.ndarray
     headings: np.ndarray
     cost: float
     kicks: int
     improvements: int
+    local_optimum: bool
 
 
 def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
@@ -431,7 +436,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     deadline = deadline or Deadline()
     if n < 5:
         tour = start_at_zero(tour)
-        return SearchResult(tour, head[tour], _tour_cost(pts, tour, head) * r, 0, 0)
+        return SearchResult(tour, head[tour], _tour_cost(pts, tour, head) * r, 0, 0, True)
     pos = np.empty(n, dtype=np.int64)
     pos[tour] = np.arange(n)
     neighbours = neighbour_lists(pts, _NEIGHBOURS)
@@ -471,7 +476,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     if not cost < start_cost:
         tour, head, cost = start_tour, start_head, start_cost
     tour = start_at_zero(tour)
-    return SearchResult(tour, head[tour], cost * r, kicks, kept)
+    return SearchResult(tour, head[tour], cost * r, kicks, kept, converged)
 
 
 def search_round(points, sequence, headings, turning_radius: float, deadline: Deadline,

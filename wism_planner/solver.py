@@ -915,12 +915,11 @@ class _Run:
         Rounds alternate IRIS (global headings for the sequence, from its own) and
         the local search from there, on the pick (the EA's best; else the incumbent)
         and then on each round's result; every tour is offered to the incumbent, which
-        becomes the final IRIS's pick.  A capped run (its result must not depend on
-        timing) has one round without kicks and an untimed IRIS.
+        becomes the final IRIS's pick once a descent finished.  A capped run (its result
+        must not depend on timing) has one round without kicks and an untimed IRIS.
         """
         deadline = self.deadline.until(end)
         if self.params.memetic.local_search_share <= 0.0 or deadline.expired():
-            # No time left for it: the pick stays the EA's.
             return
         self.report('memetic')
         if self.pick is None:
@@ -929,6 +928,7 @@ class _Run:
             sequence, headings = self.pick, self.inherited_headings(self.pick)
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
         counted = self.counted()
+        descended = False
         while not deadline.expired():
             rounds = deadline if counted else deadline.until(time.perf_counter() + max(
                 _MEMETIC_ROUND_SECONDS, deadline.remaining() / 4))
@@ -937,9 +937,14 @@ class _Run:
             self.offer(sequence, solution.headings, solution.lower_bound)
             self.offer(result.sequence, result.headings)
             sequence, headings = result.sequence, result.headings
+            descended = descended or result.local_optimum
             if counted:
                 break
-        self.pick = self.sequence
+        if descended:
+            # A half-done descent is no better a pick than the EA's once the final IRIS
+            # re-heads both (n = 2000, 10 s: C_r 0.635 from it, 0.50 from the EA's pick);
+            # its shorter tour still stands as the incumbent.
+            self.pick = self.sequence
 
     def _fitness(self, method):
         """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
