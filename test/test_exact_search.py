@@ -30,6 +30,14 @@ from wism_planner.exact_search import BackgroundSearch, improve_tour, search_rou
 from wism_planner.instances import random_instance
 
 
+@pytest.fixture(scope='module', autouse=True)
+def kernels():
+    """Compile (or load) the kernels first: deadlines below would count their compile."""
+    points = random_instance(12, 1.0, seed=0)
+    improve_tour(points, np.arange(12), np.zeros(12), deadline=Deadline(60.0), max_kicks=1)
+    search_round(points, np.arange(12), np.zeros(12), 1.0, Deadline(60.0), timed=False)
+
+
 def test_a_reversed_leg_with_turned_headings_has_the_same_length():
     """The theorem the 2-opt move rests on: a path driven backwards, headings turned by pi."""
     rng = np.random.default_rng(0)
