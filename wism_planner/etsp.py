@@ -346,6 +346,24 @@ def _move_segment(tour, pos, first, length, after, flip, scratch):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
+def insertion_successor(tour, pos, c, first, length):
+    """
+    Return c's successor if the stretch at ``first..first+length-1`` can go between them.
+
+    Returns -1 when c or its successor lies in the stretch (an Or-opt move there would
+    not be one).
+    """
+    n = tour.shape[0]
+    jc = pos[c]
+    if (jc - first) % n < length:
+        return -1
+    cn = tour[(jc + 1) % n]
+    if (pos[cn] - first) % n < length:
+        return -1
+    return cn
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
 def next_active(active, cursor):
     """
     Return the next target with its don't-look bit off, from ``cursor[0]`` on; or -1.
@@ -424,11 +442,8 @@ def _improve(points, tour, pos, neighbours, active, cursor, max_steps, scratch):
                         c = neighbours[e, m]
                         if _dist(points, e, c) >= removal:
                             break
-                        jc = pos[c]
-                        if (jc - first) % n < length:
-                            continue
-                        cn = tour[(jc + 1) % n]
-                        if (pos[cn] - first) % n < length:
+                        cn = insertion_successor(tour, pos, c, first, length)
+                        if cn < 0:
                             continue
                         base = _dist(points, c, cn)
                         keep = _dist(points, c, s0) + _dist(points, s1, cn) - base

@@ -40,7 +40,8 @@ import numpy as np
 from .budget import Deadline
 from .dtp import DTPSolution, solve_dtp
 from .dubins import _mod2pi, dubins_length_kernel
-from .etsp import _move_segment, neighbour_lists, next_active, reverse_stretch, start_at_zero
+from .etsp import (_move_segment, insertion_successor, neighbour_lists, next_active,
+                   reverse_stretch, start_at_zero)
 
 # Nearest neighbours per target tried as new adjacencies.
 _NEIGHBOURS = 10
@@ -246,11 +247,8 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
             e = s0 if end == 0 else s1
             for m in range(neighbours.shape[1]):
                 c = neighbours[e, m]
-                jc = pos[c]
-                if (jc - first) % n < length:
-                    continue
-                cn = tour[(jc + 1) % n]
-                if (pos[cn] - first) % n < length:
+                cn = insertion_successor(tour, pos, c, first, length)
+                if cn < 0:
                     continue
                 base = _leg(pts, c, head[c], cn, head[cn])
                 # Legs are no shorter than their chords: a bound on the insertion's cost.
