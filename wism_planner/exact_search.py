@@ -40,7 +40,7 @@ import numpy as np
 from .budget import Deadline
 from .dtp import DTPSolution, solve_dtp
 from .dubins import _mod2pi, dubins_length_kernel
-from .etsp import (_move_segment, insertion_successor, neighbour_lists, next_active,
+from .etsp import (_dist, _move_segment, insertion_successor, neighbour_lists, next_active,
                    reverse_stretch, start_at_zero)
 
 # Nearest neighbours per target tried as new adjacencies.
@@ -74,25 +74,20 @@ def _leg(pts, a, ha, b, hb):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _dist(pts, a, b):
-    return math.hypot(pts[b, 0] - pts[a, 0], pts[b, 1] - pts[a, 1])
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy')
 def _direction(pts, a, b):
     return math.atan2(pts[b, 1] - pts[a, 1], pts[b, 0] - pts[a, 0])
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _place(pts, x, hx, t, y, hy, current):
+def _place(pts, x, hx, t, y, hy, current, best):
     """
     Return (cost, heading) of the best sampled heading of t between x and y.
 
     The candidates: the chord directions around t and _SAMPLES headings around the
-    circle from ``current``; the legs x -> t -> y with x's and y's headings fixed.
+    circle from ``current``, whose cost (``best``) the caller knows; the legs
+    x -> t -> y with x's and y's headings fixed.
     """
     best_h = current
-    best = _leg(pts, x, hx, t, current) + _leg(pts, t, current, y, hy)
     for k in range(_SAMPLES + 2):
         if k == 0:
             h = _direction(pts, x, y)
@@ -137,7 +132,7 @@ def _reheading(pts, tour, pos, head, t):
     x = tour[(i - 1) % n]
     y = tour[(i + 1) % n]
     before = _leg(pts, x, head[x], t, head[t]) + _leg(pts, t, head[t], y, head[y])
-    cost, h = _place(pts, x, head[x], t, y, head[y], head[t])
+    cost, h = _place(pts, x, head[x], t, y, head[y], head[t], before)
     cost, h = _refine(pts, x, head[x], t, y, head[y], h, cost)
     if cost < before - _EPS:
         head[t] = h
@@ -260,7 +255,9 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
                 if bound - base >= removal:
                     continue
                 if length == 1:
-                    cost, h = _place(pts, c, head[c], s0, cn, head[cn], head[s0])
+                    h = head[s0]
+                    cost, h = _place(pts, c, head[c], s0, cn, head[cn], h,
+                                     _leg(pts, c, head[c], s0, h) + _leg(pts, s0, h, cn, head[cn]))
                     if removal - (cost - base) > _EPS:
                         _move_segment(tour, pos, first, 1, c, False, scratch)
                         head[s0] = h
@@ -477,6 +474,11 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     return SearchResult(tour, head[tour], cost * r, kicks, kept, converged)
 
 
+def next_round(deadline: Deadline, round_seconds: float) -> Deadline:
+    """Return the next round's deadline: ``round_seconds``, or a quarter of what is left."""
+    return deadline.until(time.perf_counter() + max(round_seconds, deadline.remaining() / 4))
+
+
 def search_round(points, sequence, headings, turning_radius: float, deadline: Deadline,
                  seed=None, timed: bool = True) -> tuple[DTPSolution, SearchResult]:
     """
@@ -549,15 +551,14 @@ class BackgroundSearch:
                     posted, self._posted = self._posted, None
                 if posted is not None and posted[2] < cost:
                     sequence, headings, cost = posted
-                rounds = self._deadline.until(time.perf_counter() + max(
-                    self._round_seconds, self._deadline.remaining() / 4))
-                solution, result = search_round(self._points, sequence, headings, self._r,
-                                                rounds, self._rng)
-                for tour in ((sequence, solution.headings, solution.cost),
-                             (result.sequence, result.headings, result.cost)):
-                    if tour[2] < cost:
-                        sequence, headings, cost = tour
-                        with self._lock:
-                            self._fresh = (sequence, headings)
+                _, result = search_round(self._points, sequence, headings, self._r,
+                                         next_round(self._deadline, self._round_seconds),
+                                         self._rng)
+                # Never longer than the round's IRIS tour, which is never longer than
+                # the start.
+                if result.cost < cost:
+                    sequence, headings, cost = result.sequence, result.headings, result.cost
+                    with self._lock:
+                        self._fresh = (sequence, headings)
         except Exception as error:  # noqa: B902 - re-raised in the caller's thread
             self._error = error

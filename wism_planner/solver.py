@@ -57,7 +57,7 @@ from .dtp import IrisParameters, relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
-from .exact_search import BackgroundSearch, improve_tour, search_round
+from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .validation import (check_options, check_points, check_positive_number, Flag, Interval,
@@ -846,15 +846,18 @@ class _Run:
                                       self.cost, ea_end, np.random.SeedSequence(seed).spawn(4)[3],
                                       _MEMETIC_ROUND_SECONDS)
 
+        def take_helper():
+            # The background search's newest tour, for the incumbent only: with e elite
+            # copies it would take the EA's population over.
+            tour = None if helper is None else helper.take()
+            if tour is not None:
+                self.offer(*tour)
+
         def between_chunks():
             # Runs between EA chunks: LKH's tour when it arrives (it joins the
-            # population), the local search's (the incumbent only: with e elite copies
-            # it would take the population over), and now and then the true length of
-            # the EA's best (quick IRIS headings) for the incumbent.
-            if helper is not None:
-                tour = helper.take()
-                if tour is not None:
-                    self.offer(*tour)
+            # population), the background search's, and now and then the true length
+            # of the EA's best (quick IRIS headings) for the incumbent.
+            take_helper()
             if self._lkh is not None:
                 tour = self.lkh_tour(wait=False)
                 if tour is not None:
@@ -882,10 +885,7 @@ class _Run:
         finally:
             if helper is not None:
                 helper.close()
-        if helper is not None:
-            tour = helper.take()
-            if tour is not None:
-                self.offer(*tour)
+        take_helper()
         self.close()
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
@@ -930,8 +930,7 @@ class _Run:
         counted = self.counted()
         descended = False
         while not deadline.expired():
-            rounds = deadline if counted else deadline.until(time.perf_counter() + max(
-                _MEMETIC_ROUND_SECONDS, deadline.remaining() / 4))
+            rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
             solution, result = search_round(self.points, sequence, headings, self.r, rounds,
                                             rng, timed=not counted)
             self.offer(sequence, solution.headings, solution.lower_bound)
