@@ -44,7 +44,7 @@ def ompl_lengths(starts, ends, turning_radius):
 
 @pytest.mark.parametrize('turning_radius', [0.25, 1.0, 3.7])
 def test_batch_matches_ompl(turning_radius):
-    """The batch kernel agrees with OMPL's DubinsStateSpace on 40k random pairs per radius."""
+    """Batch and scalar kernels agree with OMPL's DubinsStateSpace on 40k random pairs."""
     rng = np.random.default_rng(int(turning_radius * 100))
     n = 40_000
     spread = rng.choice([0.5, 3.0, 20.0], size=(n, 1)) * turning_radius
@@ -54,6 +54,9 @@ def test_batch_matches_ompl(turning_radius):
     ref = ompl_lengths(starts, ends, turning_radius)
     scale = np.maximum(ref, turning_radius)
     assert np.max(np.abs(ours - ref) / scale) <= 1e-9
+    # The scalar kernel prunes words by lower bounds: a wrong bound shows as a longer path.
+    scalar = np.array([dubins_length(s, e, turning_radius) for s, e in zip(starts, ends)])
+    assert np.max(np.abs(scalar - ref) / scale) <= 1e-9
 
 
 EDGE_CASES = [

@@ -28,15 +28,15 @@ and returns the best feasible tour found with its lower bound.
 """
 
 from dataclasses import dataclass
-import math
 import time
 
 import numba as nb
 import numpy as np
 
 from .budget import StopReason
-from .dubins import (_atan2, _mod2pi, _normalized_length, _wrap_pi, check_turning_radius,
-                     dubins_length_kernel, sample_maneuver, TWO_PI)
+from .dubins import (_atan2, _mod2pi, _wrap_pi, check_turning_radius, chord_frame,
+                     dubins_length_kernel, relative_sincos, sample_maneuver, shortest_length,
+                     TWO_PI)
 from .intervals import dip_kernel
 from .validation import check_options, check_points, check_sequence, Interval, option
 
@@ -281,19 +281,22 @@ def _dubins_matrix(points, candidates, n_candidates, closed, weights, offsets):
     """Fill the edge blocks of ``weights`` with unit-radius Dubins lengths (candidates)."""
     n = points.shape[0]
     n_edges = n if closed else n - 1
+    # Each candidate's sine and cosine relative to an edge's chord, once per edge.
+    sin_to = np.empty(candidates.shape[1])
+    cos_to = np.empty(candidates.shape[1])
     for e in range(n_edges):
         k = (e + 1) % n
-        dx = points[k, 0] - points[e, 0]
-        dy = points[k, 1] - points[e, 1]
-        phi = _atan2(dy, dx)
-        d = math.sqrt(dx * dx + dy * dy)
+        ux, uy, d = chord_frame(points[k, 0] - points[e, 0], points[k, 1] - points[e, 1])
         stride = n_candidates[k]
+        heads = candidates[k]
+        for b in range(stride):
+            sin_to[b], cos_to[b] = relative_sincos(heads[b], ux, uy)
         for a in range(n_candidates[e]):
-            alpha = candidates[e, a] - phi
+            sa, ca = relative_sincos(candidates[e, a], ux, uy)
             row = offsets[e] + a * stride
-            heads = candidates[k]
-            for b in range(n_candidates[k]):
-                weights[row + b] = _normalized_length(alpha, heads[b] - phi, d)
+            for b in range(stride):
+                m = _mod2pi(heads[b] - candidates[e, a])
+                weights[row + b] = shortest_length(sa, ca, sin_to[b], cos_to[b], m, d)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')

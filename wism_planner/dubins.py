@@ -30,6 +30,7 @@ import numpy as np
 from .validation import check_positive_number
 
 TWO_PI = 2.0 * math.pi
+_FMA = {'contract'}
 
 #: Word codes, in the order the kernels return them.
 WORDS = ('LSL', 'LSR', 'RSL', 'RSR', 'RLR', 'LRL')
@@ -43,6 +44,9 @@ _WORD_STEERING = np.array(
 # A turn this close to a full circle is rounding noise of a turn of zero
 # (the goal lies on the turning circle): a shortest path never turns 2*pi.
 _LOOP_EPS = 1e-9
+# Rounding noise of the word formulas' unit-radius terms (the chord over the radius is
+# below 4 wherever the noise matters).
+_NOISE = 1e-14
 
 
 def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
@@ -55,13 +59,27 @@ def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
     return caller_info.func_id.func_name == 'dubins_lengths_kernel'
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
-def _mod2pi(x):
-    y = x - TWO_PI * np.floor(x / TWO_PI)
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _snap(y):
+    """``y`` in [0, 2*pi + eps], a turn: one within _LOOP_EPS of a full circle is zero."""
     return 0.0 if y > TWO_PI - _LOOP_EPS else y
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _mod2pi(x):
+    # A multiply instead of a divide: rounding can put y an ulp below 0, which is 0.
+    y = x - TWO_PI * np.floor(x * (1.0 / TWO_PI))
+    return _snap(max(y, 0.0))
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _mod2pi_near(x):
+    """:func:`_mod2pi` for ``x`` in [-2*pi, 4*pi): selects instead of a floor."""
+    y = x + TWO_PI if x < 0.0 else x
+    return _snap(y - TWO_PI if y >= TWO_PI else y)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def _wrap_pi(x):
     """Return the angle ``x`` wrapped to [-pi, pi) (the ROS yaw convention)."""
     if -math.pi <= x < math.pi:
@@ -92,7 +110,7 @@ _PIO2_HI = 1.57079632673412561417e+00
 _PIO2_LO = 6.07710050650619224932e-11
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _atan2(y, x):
     # Written with selects only: on random headings every branch here would mispredict.
     ax = abs(x)
@@ -117,14 +135,7 @@ def _atan2(y, x):
     return -r if y < 0.0 else r
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
-def _acos(c):
-    # (1 - c)(1 + c) keeps precision near |c| = 1; clamped to the domain.
-    c = min(max(c, -1.0), 1.0)
-    return _atan2(math.sqrt((1.0 - c) * (1.0 + c)), c)
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _sincos(x):
     k = np.floor(x * (2.0 / math.pi) + 0.5)
     r = (x - k * _PIO2_HI) - k * _PIO2_LO
@@ -145,122 +156,226 @@ def _sincos(x):
     return (-s1 if flip else s1), (-c1 if flip else c1)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
-def _words(alpha, beta, d):
-    """
-    Segment lengths (t, p, q) of the six words for unit radius, in the order of WORDS.
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _turn_to(ux, uy, vx, vy):
+    """Left turn (rad, in [0, 2*pi)) from direction (ux, uy) to direction (vx, vy)."""
+    return _mod2pi_near(_atan2(ux * vy - uy * vx, ux * vx + uy * vy))
 
-    ``alpha`` and ``beta`` are the start and end headings relative to the chord, ``d``
-    the chord length divided by the radius.  A word that does not exist has t = inf.
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _in_arc(ux, uy, wx, wy, sweep, vx, vy, slack):
+    """
+    Whether direction v lies on the left-turning arc of ``sweep`` rad from u to w.
+
+    ``slack`` is |v| times the angle by which v may lie outside and still count.
+    """
+    after_u = ux * vy - uy * vx >= -slack
+    before_w = vx * wy - vy * wx >= -slack
+    # Up to a half-turn, v = -u passes both tests when w = u: v must face the bisector too.
+    ahead = vx * (ux + wx) + vy * (uy + wy) >= -slack
+    return (after_u & before_w & ahead) if sweep <= math.pi else (after_u | before_w)
+
+
+# The word formulas take the start and end headings relative to the chord as sines and
+# cosines (sa, ca, sb, cb), the left turn m from start to end heading (rad, [0, 2*pi)) and
+# the chord over the radius d.  Only the left-turning words are written out: a
+# right-turning word is its mirror image, the same formula at (-sa, ca, -sb, cb, m_right).
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _lsl(sa, ca, sb, cb, m, d):
+    """LSL: (p, turn, vx, vy), the straight segment (vx, vy) of length p, arcs adding to turn."""
+    vx = d + sa - sb
+    vy = cb - ca
+    p = math.sqrt(vx * vx + vy * vy)
+    # The two left arcs add up to m, or to m + 2*pi when the straight segment's direction
+    # is not on the way from the start heading to the end heading: no atan2 needed.  A
+    # segment of rounding-noise length (coincident circles) has no direction: no loop.
+    inside = _in_arc(ca, sa, cb, sb, m, vx, vy, _LOOP_EPS * p + _NOISE)
+    return p, (m if inside else m + TWO_PI), vx, vy
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _lsr_straight(sa, ca, sb, cb, d):
+    """Return LSR's straight segment (p2, p, vx, vy): squared length (< 0: none), direction."""
+    # (ax, ay) joins the left circle's centre to the right one's, |a|^2 = p^2 + 4; the
+    # segment's direction is a turned by -atan2(-2, p), the product with p + 2i.
+    ax = d + sa + sb
+    ay = -ca - cb
+    p2 = ax * ax + ay * ay - 4.0
+    p = math.sqrt(max(p2, 0.0))
+    return p2, p, ax * p - 2.0 * ay, ay * p + 2.0 * ax
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _lsr_arcs(sa, ca, m, vx, vy):
+    """Return the arcs (t, q) of LSR given its straight segment's direction (vx, vy)."""
+    t = _turn_to(ca, sa, vx, vy)
+    return t, _mod2pi_near(t - m)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _lrl_middle(s):
+    """Return the middle arc of LRL from LSL's straight length s: (sin h, cos h, 2*pi - 2h)."""
+    # s joins the two left circles' centres (LRL exists for s <= 4); the middle arc is
+    # 2*pi - acos(1 - s^2 / 8) = 2*pi - 2h with sin h = s / 4, in [pi, 2*pi].
+    sh = 0.25 * s
+    ch = math.sqrt(max(1.0 - sh * sh, 0.0))
+    return sh, ch, TWO_PI - 2.0 * _atan2(sh, ch)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _lrl_arcs(sa, ca, m, vx, vy, sh, ch, p):
+    """Return the outer arcs (t, q) of LRL from LSL's straight segment and the middle arc."""
+    # t = (direction of v) - alpha + pi - h: the angle of -v conj(u_alpha) exp(-ih).
+    zx = ca * vx + sa * vy
+    zy = ca * vy - sa * vx
+    t = _mod2pi_near(_atan2(sh * zx - ch * zy, -ch * zx - sh * zy))
+    return t, _mod2pi_near(m - t + p)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _words(sa, ca, sb, cb, m, d):
+    """
+    (length, t, p) of the six words for unit radius, in the order of WORDS.
+
+    Arguments as for the word formulas above; a word that does not exist has length inf.
     Every word is evaluated, without branches (selects only), so loops over many
-    configurations vectorise.  The one formula set of the module.
+    configurations vectorise; the lengths alone need four atan2 calls.
     """
-    # With coincident points the chord direction is arbitrary: measure from the start
-    # heading, or the atan2(0, 0) direction below creates a phantom loop.
-    beta = beta - alpha if d <= 0.0 else beta
-    alpha = 0.0 if d <= 0.0 else alpha
-    sa, ca = _sincos(alpha)
-    sb, cb = _sincos(beta)
-    cab = ca * cb + sa * sb  # cos(alpha - beta)
-    dd = d * d
-    # The squared straight segments add dd last to a difference that cancels exactly for
-    # aligned headings, so chords below 1e-8 radii keep their length (2 + dd rounds it off).
-    th_lsl = _atan2(cb - ca, d + sa - sb)
-    th_rsr = _atan2(ca - cb, d - sa + sb)
-    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sa - sb)
-    lsl_t = _mod2pi(th_lsl - alpha) if p2 >= 0.0 else np.inf
-    lsl_p = math.sqrt(max(p2, 0.0))
-    lsl_q = _mod2pi(beta - th_lsl)
-    p2 = dd + (2.0 - 2.0 * cab) + 2.0 * d * (sb - sa)
-    rsr_t = _mod2pi(alpha - th_rsr) if p2 >= 0.0 else np.inf
-    rsr_p = math.sqrt(max(p2, 0.0))
-    rsr_q = _mod2pi(th_rsr - beta)
-    p2 = dd + (2.0 * cab - 2.0) + 2.0 * d * (sa + sb)
-    lsr_p = math.sqrt(max(p2, 0.0))
-    th = _atan2(-ca - cb, d + sa + sb) - _atan2(-2.0, lsr_p)
-    lsr_t = _mod2pi(th - alpha) if p2 >= 0.0 else np.inf
-    lsr_q = _mod2pi(th - beta)
-    p2 = dd + (2.0 * cab - 2.0) - 2.0 * d * (sa + sb)
-    rsl_p = math.sqrt(max(p2, 0.0))
-    th = _atan2(ca + cb, d - sa - sb) - _atan2(2.0, rsl_p)
-    rsl_t = _mod2pi(alpha - th) if p2 >= 0.0 else np.inf
-    rsl_q = _mod2pi(beta - th)
-    # CCC words (valid for d < 4 only); the middle arc is 2*pi - acos(c), in [pi, 2*pi]:
-    # wrapping it would turn the full loop of c = 1 into a zero-length word.
-    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
-    rlr_p = TWO_PI - _acos(c)
-    rlr_t = _mod2pi(alpha - th_rsr + 0.5 * rlr_p)
-    rlr_q = _mod2pi(alpha - beta - rlr_t + rlr_p)
-    rlr_t = rlr_t if abs(c) <= 1.0 else np.inf
-    c = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
-    lrl_p = TWO_PI - _acos(c)
-    lrl_t = _mod2pi(-alpha + th_lsl + 0.5 * lrl_p)
-    lrl_q = _mod2pi(beta - alpha - lrl_t + lrl_p)
-    lrl_t = lrl_t if abs(c) <= 1.0 else np.inf
-    return (lsl_t, lsl_p, lsl_q, lsr_t, lsr_p, lsr_q, rsl_t, rsl_p, rsl_q,
-            rsr_t, rsr_p, rsr_q, rlr_t, rlr_p, rlr_q, lrl_t, lrl_p, lrl_q)
+    m_right = _mod2pi_near(-m)
+    lsl_p, lsl_turn, lx, ly = _lsl(sa, ca, sb, cb, m, d)
+    rsr_p, rsr_turn, rx, ry = _lsl(-sa, ca, -sb, cb, m_right, d)
+    lsl_t = min(_turn_to(ca, sa, lx, ly), lsl_turn)
+    rsr_t = min(_turn_to(ca, -sa, rx, ry), rsr_turn)
+    p2, lsr_p, vx, vy = _lsr_straight(sa, ca, sb, cb, d)
+    lsr_t, lsr_q = _lsr_arcs(sa, ca, m, vx, vy)
+    lsr = lsr_t + lsr_p + lsr_q if p2 >= 0.0 else np.inf
+    p2, rsl_p, vx, vy = _lsr_straight(-sa, ca, -sb, cb, d)
+    rsl_t, rsl_q = _lsr_arcs(-sa, ca, m_right, vx, vy)
+    rsl = rsl_t + rsl_p + rsl_q if p2 >= 0.0 else np.inf
+    sh, ch, lrl_p = _lrl_middle(lsl_p)
+    lrl_t, lrl_q = _lrl_arcs(sa, ca, m, lx, ly, sh, ch, lrl_p)
+    lrl = lrl_t + lrl_p + lrl_q if lsl_p <= 4.0 else np.inf
+    sh, ch, rlr_p = _lrl_middle(rsr_p)
+    rlr_t, rlr_q = _lrl_arcs(-sa, ca, m_right, rx, ry, sh, ch, rlr_p)
+    rlr = rlr_t + rlr_p + rlr_q if rsr_p <= 4.0 else np.inf
+    return (lsl_p + lsl_turn, lsl_t, lsl_p, lsr, lsr_t, lsr_p, rsl, rsl_t, rsl_p,
+            rsr_p + rsr_turn, rsr_t, rsr_p, rlr, rlr_t, rlr_p, lrl, lrl_t, lrl_p)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
-def _shortest(w):
-    """Return the shortest word's length among the six of :func:`_words`."""
-    best = w[0] + w[1] + w[2]
-    for k in range(1, 6):
-        best = min(best, w[3 * k] + w[3 * k + 1] + w[3 * k + 2])
-    return best
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _batch_length(sa, ca, sb, cb, m, d):
+    """Length of the shortest word for unit radius, branch-free (for vectorised loops)."""
+    w = _words(sa, ca, sb, cb, m, d)
+    return min(min(w[0], w[3]), min(w[6], w[9]), min(w[12], w[15]))
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', inline=_in_batch_kernel)
-def _normalized_length(alpha, beta, d):
-    """Length of the shortest word for unit radius."""
-    return _shortest(_words(alpha, beta, d))
+# asin(x) <= x + (pi/2 - 1) x^3 on [0, 1]: (asin(x) - x) / x^3 has a series of positive terms.
+_ASIN_CUBIC = 0.5 * math.pi - 1.0
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _ccc_length(sa, ca, m, vx, vy, s, best):
+    """Return the length of LRL when a lower bound of it beats ``best``, else inf."""
+    x = 0.25 * s
+    if s > 4.0 or TWO_PI - 2.0 * (x + _ASIN_CUBIC * x * x * x) >= best:
+        return np.inf
+    sh, ch, p = _lrl_middle(s)
+    t, q = _lrl_arcs(sa, ca, m, vx, vy, sh, ch, p)
+    return t + p + q
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _mixed_length(sa, ca, sb, cb, m, turn, d, best):
+    """Return the length of LSR when its lower bound p + ``turn`` beats ``best``, else inf."""
+    p2, p, vx, vy = _lsr_straight(sa, ca, sb, cb, d)
+    if p2 < 0.0 or p + turn >= best:
+        return np.inf
+    t, q = _lsr_arcs(sa, ca, m, vx, vy)
+    return t + p + q
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def shortest_length(sa, ca, sb, cb, m, d):
+    """
+    Length of the shortest word for unit radius, for scalar callers.
+
+    The words of :func:`_words`, but a word is evaluated only when a lower bound of its
+    length beats the shortest so far: LSL and RSR need no atan2, and the bounds none.
+    """
+    m_right = _mod2pi_near(-m)
+    lsl_p, lsl_turn, lx, ly = _lsl(sa, ca, sb, cb, m, d)
+    rsr_p, rsr_turn, rx, ry = _lsl(-sa, ca, -sb, cb, m_right, d)
+    best = min(lsl_p + lsl_turn, rsr_p + rsr_turn)
+    # A mixed word's arcs turn both ways, by t - q = m or -m_right: t + q >= min of both.
+    turn = min(m, m_right) - 4.0 * _LOOP_EPS
+    best = min(best, _mixed_length(sa, ca, sb, cb, m, turn, d, best))
+    best = min(best, _mixed_length(-sa, ca, -sb, cb, m_right, turn, d, best))
+    best = min(best, _ccc_length(sa, ca, m, lx, ly, lsl_p, best))
+    return min(best, _ccc_length(-sa, ca, m_right, rx, ry, rsr_p, best))
 
 
 # The order ties are broken in: LSL, RSR, LSR, RSL, RLR, LRL (indices into WORDS).
 _TIE_ORDER = (0, 3, 1, 2, 4, 5)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def _normalized_words(alpha, beta, d):
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def _normalized_words(sa, ca, sb, cb, m, d):
     """Return (length, word, t, p, q) of the shortest word for unit radius."""
-    w = _words(alpha, beta, d)
+    w = _words(sa, ca, sb, cb, m, d)
     best = np.inf
     word = -1
     for k in _TIE_ORDER:
-        length = w[3 * k] + w[3 * k + 1] + w[3 * k + 2]
-        if length < best:
-            best = length
+        if w[3 * k] < best:
+            best = w[3 * k]
             word = k
-    return best, word, w[3 * word], w[3 * word + 1], w[3 * word + 2]
+    t = w[3 * word + 1]
+    p = w[3 * word + 2]
+    return best, word, t, p, max(best - t - p, 0.0)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def chord_frame(dx, dy):
+    """Return (ux, uy, chord): the unit chord direction ((1, 0) for a zero chord), its length."""
+    chord = math.sqrt(dx * dx + dy * dy)
+    scale = 1.0 / chord if chord > 0.0 else 0.0
+    return (dx * scale if chord > 0.0 else 1.0), dy * scale, chord
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def relative_sincos(theta, ux, uy):
+    """Return (sin, cos) of heading ``theta`` (rad) relative to the chord direction (ux, uy)."""
+    s, c = _sincos(theta)
+    return s * ux - c * uy, c * ux + s * uy
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _relative(x1, y1, theta1, x2, y2, theta2, turning_radius):
-    """Return (alpha, beta, d): headings relative to the chord and chord length / radius."""
-    dx = x2 - x1
-    dy = y2 - y1
-    d = math.sqrt(dx * dx + dy * dy) / turning_radius
-    phi = _atan2(dy, dx)
-    return _mod2pi(theta1 - phi), _mod2pi(theta2 - phi), d
+    """Return the word formulas' arguments (sa, ca, sb, cb, m, d) for two configurations."""
+    ux, uy, chord = chord_frame(x2 - x1, y2 - y1)
+    sa, ca = relative_sincos(theta1, ux, uy)
+    sb, cb = relative_sincos(theta2, ux, uy)
+    return sa, ca, sb, cb, _mod2pi(theta2 - theta1), chord / turning_radius
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def dubins_length_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
     """Length of the shortest Dubins maneuver (scalar kernel for other kernels)."""
-    alpha, beta, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
-    return _normalized_length(alpha, beta, d) * turning_radius
+    sa, ca, sb, cb, m, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
+    return shortest_length(sa, ca, sb, cb, m, d) * turning_radius
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def dubins_word_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
     """Return (length, word, t, p, q) of the shortest maneuver; segment lengths in metres."""
-    alpha, beta, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
-    length, word, t, p, q = _normalized_words(alpha, beta, d)
+    sa, ca, sb, cb, m, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
+    length, word, t, p, q = _normalized_words(sa, ca, sb, cb, m, d)
     r = turning_radius
     return length * r, word, t * r, p * r, q * r
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def dubins_lengths_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius, out):
     """
     Fill ``out[i]`` with the length between configurations given as 1-D arrays.
@@ -269,14 +384,12 @@ def dubins_lengths_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius, out):
     (about 6x faster than the same loop over rows of an (N, 3) array).
     """
     for i in range(out.shape[0]):
-        dx = x2[i] - x1[i]
-        dy = y2[i] - y1[i]
-        phi = _atan2(dy, dx)
-        d = math.sqrt(dx * dx + dy * dy) / turning_radius
-        out[i] = _normalized_length(theta1[i] - phi, theta2[i] - phi, d) * turning_radius
+        sa, ca, sb, cb, m, d = _relative(x1[i], y1[i], theta1[i], x2[i], y2[i], theta2[i],
+                                         turning_radius)
+        out[i] = _batch_length(sa, ca, sb, cb, m, d) * turning_radius
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def _advance(x, y, theta, steering, s, turning_radius):
     """Pose after driving ``s`` metres from (x, y, theta) with the given steering."""
     if steering == 0:
@@ -290,7 +403,7 @@ def _advance(x, y, theta, steering, s, turning_radius):
     return x2, y2, theta2
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def _sample_maneuver(x1, y1, theta1, x2, y2, theta2, turning_radius, step, steering):
     length, word, t, p, q = dubins_word_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius)
     segments = (t, p, q)
