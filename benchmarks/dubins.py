@@ -14,7 +14,7 @@
 
 
 """
-Dubins kernel speed: ns per evaluation of the batch and scalar kernels and of OMPL.
+Dubins kernel speed: ns per evaluation of the batch and scalar kernels, the DIP and OMPL.
 
 Also measures the numba compile time of the whole geometric core, cold (an empty
 cache directory, in a fresh interpreter) and from the cache.  Prints its figures.
@@ -31,6 +31,7 @@ import numba as nb
 import numpy as np
 
 from wism_planner.dubins import dubins_length_kernel, dubins_lengths, dubins_lengths_kernel
+from wism_planner.intervals import dip_kernel
 
 WARM_UP = """
 import time
@@ -53,6 +54,30 @@ def _scalar_loop(x1, y1, t1, x2, y2, t2):
     for i in range(x1.shape[0]):
         total += dubins_length_kernel(x1[i], y1[i], t1[i], x2[i], y2[i], t2[i], 1.0)
     return total
+
+
+@nb.njit(nogil=True, error_model='numpy')
+def _dip_loop(x1, y1, a1, w1, x2, y2, a2, w2):
+    """Sum the DIP lengths one call at a time, as IRIS's lower bound calls it."""
+    total = 0.0
+    for i in range(x1.shape[0]):
+        total += dip_kernel(x1[i], y1[i], a1[i], w1[i], x2[i], y2[i], a2[i], w2[i])[0]
+    return total
+
+
+def dip_nanoseconds(rng, n, repeats):
+    """Return ns per DIP call on random pairs, interval widths as IRIS's (2*pi / 2^(1..6))."""
+    columns = []
+    for _ in range(2):
+        columns += [rng.uniform(-5, 5, n), rng.uniform(-5, 5, n), rng.uniform(0, 2 * np.pi, n),
+                    2 * np.pi / 2.0 ** rng.integers(1, 7, n)]
+    _dip_loop(*(c[:10] for c in columns))
+    seconds = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        _dip_loop(*columns)
+        seconds.append(time.perf_counter() - t)
+    return 1e9 * min(seconds) / n
 
 
 def compile_seconds(cache_dir):
@@ -97,6 +122,8 @@ def main():
           f'{1e9 * min(api) / n:.1f} ns per evaluation')
     print(f'scalar kernel (dubins_length_kernel called in a numba loop, not vectorised): '
           f'{1e9 * min(scalar) / n:.1f} ns per evaluation')
+    print(f'DIP (dip_kernel called in a numba loop, IRIS-like interval widths): '
+          f'{dip_nanoseconds(rng, n // 5, args.repeats):.0f} ns per call')
 
     try:
         from ompl import base as ob

@@ -29,7 +29,8 @@ import math
 import numba as nb
 import numpy as np
 
-from .dubins import _atan2, _mod2pi, check_turning_radius, dubins_length_kernel, TWO_PI
+from .dubins import (_atan2, _FMA, _in_arc, _mod2pi, _mod2pi_near, _sincos, check_turning_radius,
+                     chord_frame, shortest_length, TWO_PI)
 
 # Headings within this angle outside an interval still count as inside.  Erring on the
 # permissive side can only lower the DIP, which keeps it a valid lower bound.
@@ -43,54 +44,69 @@ def _inside(heading, start, width):
     return _mod2pi(heading - start + _ANGLE_TOL) <= width + 2.0 * _ANGLE_TOL
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def _bound_to_free(x1, y1, h, x2, y2, a2, w2):
-    """
-    Shortest path leaving p1 with heading ``h`` and arriving at p2 in [a2, a2 + w2].
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def _in_interval(low_x, low_y, high_x, high_y, width, vx, vy, norm):
+    """Whether direction v (of length ``norm``) lies in the interval between two directions."""
+    return _in_arc(low_x, low_y, high_x, high_y, width, vx, vy, 2.0 * _ANGLE_TOL * norm)
 
-    Families with a free arrival heading: LS, RS, LR and RL (both circle tangencies).
-    Returns (length, arrival heading); length is inf when none is feasible.
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def _bound_to_free(x1, y1, h, sh, ch, x2, y2, low_x, low_y, high_x, high_y, width, best):
     """
-    best = np.inf
+    Shortest path shorter than ``best`` from p1 at heading ``h`` to p2 in an interval.
+
+    The interval has ``width`` and bounds of directions (low_x, low_y), (high_x, high_y).
+    Families with a free arrival heading: LS, RS, LR and RL (both circle tangencies).
+    ``sh, ch`` are the sine and cosine of ``h``.  Returns (length, arrival heading);
+    length is inf when none is feasible and shorter.  An atan2 is evaluated only for a
+    path that arrives in the interval.
+    """
     best_end = 0.0
-    sh = math.sin(h)
-    ch = math.cos(h)
     for turn in (1.0, -1.0):
         # Centre of the turning circle on the left (turn = 1) or right (turn = -1).
         cx = x1 - turn * sh
         cy = y1 + turn * ch
         vx = x2 - cx
         vy = y2 - cy
-        dist = math.sqrt(vx * vx + vy * vy)
-        # C S: tangent from the circle to p2.
+        dist2 = vx * vx + vy * vy
+        dist = math.sqrt(dist2)
+        # C S: the tangent from the circle to p2 leaves along v turned by atan(turn / straight),
+        # the product with straight + turn i.
         if dist >= 1.0:
-            straight = math.sqrt(max(dist * dist - 1.0, 0.0))
-            psi = _atan2(vy, vx) + turn * _atan2(1.0, straight)
-            length = _mod2pi(turn * (psi - h)) + straight
-            if length < best and _inside(psi, a2, w2):
-                best = length
-                best_end = psi
+            straight = math.sqrt(max(dist2 - 1.0, 0.0))
+            tx = vx * straight - turn * vy
+            ty = vy * straight + turn * vx
+            inside = _in_interval(low_x, low_y, high_x, high_y, width, tx, ty, dist2)
+            if straight < best and inside:
+                arc = _mod2pi_near(_atan2(turn * (ch * ty - sh * tx), ch * tx + sh * ty))
+                if arc + straight < best:
+                    best = arc + straight
+                    best_end = h + turn * arc
         # C C: a circle of the opposite turn through p2, tangent to the first one:
         # its centre is 2 radii from (cx, cy) and 1 radius from p2.
-        if 1.0 <= dist <= 3.0 and dist > 0.0:
-            along = (dist * dist + 3.0) / (2.0 * dist)
+        if 1.0 <= dist <= 3.0:
+            along = (dist2 + 3.0) / (2.0 * dist)
             across = math.sqrt(max(4.0 - along * along, 0.0))
             ux = vx / dist
             uy = vy / dist
             for side in (1.0, -1.0):
                 c2x = cx + along * ux - side * across * uy
                 c2y = cy + along * uy + side * across * ux
-                # Heading at the tangency point, then at p2 on the second circle.
-                h_mid = _atan2(c2y - cy, c2x - cx) + turn * 0.5 * math.pi
-                h_end = _atan2(y2 - c2y, x2 - c2x) - turn * 0.5 * math.pi
-                length = _mod2pi(turn * (h_mid - h)) + _mod2pi(turn * (h_mid - h_end))
-                if length < best and _inside(h_end, a2, w2):
-                    best = length
-                    best_end = h_end
+                # Directions at the tangency point and at p2: the radii turned by a right angle.
+                mx = -turn * (c2y - cy)
+                my = turn * (c2x - cx)
+                ex = turn * (y2 - c2y)
+                ey = -turn * (x2 - c2x)
+                if _in_interval(low_x, low_y, high_x, high_y, width, ex, ey, 1.0):
+                    arc1 = _mod2pi_near(_atan2(turn * (ch * my - sh * mx), ch * mx + sh * my))
+                    arc2 = _mod2pi_near(_atan2(turn * (ex * my - ey * mx), ex * mx + ey * my))
+                    if arc1 + arc2 < best:
+                        best = arc1 + arc2
+                        best_end = h + turn * (arc1 - arc2)
     return best, best_end
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def dip_kernel(x1, y1, a1, w1, x2, y2, a2, w2):
     """
     DIP at unit turning radius: returns (length, start heading, end heading).
@@ -99,48 +115,68 @@ def dip_kernel(x1, y1, a1, w1, x2, y2, a2, w2):
     """
     dx = x2 - x1
     dy = y2 - y1
-    d = math.sqrt(dx * dx + dy * dy)
+    ux, uy, d = chord_frame(dx, dy)
     if d < _COINCIDENT:
         if _inside(a1, a2, w2):
             return 0.0, a1, a1
         if _inside(a2, a1, w1):
             return 0.0, a2, a2
-    phi = _atan2(dy, dx)
+    # Directions of the four interval bounds.
+    b1 = a1 + w1
+    b2 = a2 + w2
+    s1, c1 = _sincos(a1)
+    t1, e1 = _sincos(b1)
+    s2, c2 = _sincos(a2)
+    t2, e2 = _sincos(b2)
     # S: nothing beats the straight segment.
-    if _inside(phi, a1, w1) and _inside(phi, a2, w2):
+    if (_in_interval(c1, s1, e1, t1, w1, ux, uy, 1.0)
+            and _in_interval(c2, s2, e2, t2, w2, ux, uy, 1.0)):
+        phi = _atan2(dy, dx)
         return d, phi, phi
     best = np.inf
     h1_best = a1
     h2_best = a2
-    # C+ with both headings free: one arc longer than pi through both points.
+    # C+ with both headings free: one arc longer than pi through both points, leaving
+    # and arriving at pi +- alpha from the chord, sin(alpha) = d / 2.
     if d < 2.0:
-        alpha = math.asin(0.5 * d)
-        length = 2.0 * (math.pi - alpha)
-        for h1, h2 in ((phi + math.pi + alpha, phi + math.pi - alpha),
-                       (phi + math.pi - alpha, phi + math.pi + alpha)):
-            if length < best and _inside(h1, a1, w1) and _inside(h2, a2, w2):
-                best = length
-                h1_best = h1
-                h2_best = h2
+        sin_alpha = 0.5 * d
+        cos_alpha = math.sqrt(max(1.0 - sin_alpha * sin_alpha, 0.0))
+        for sign in (1.0, -1.0):
+            start_x = -(ux * cos_alpha - sign * uy * sin_alpha)
+            start_y = -(uy * cos_alpha + sign * ux * sin_alpha)
+            end_x = -(ux * cos_alpha + sign * uy * sin_alpha)
+            end_y = -(uy * cos_alpha - sign * ux * sin_alpha)
+            if (_in_interval(c1, s1, e1, t1, w1, start_x, start_y, 1.0)
+                    and _in_interval(c2, s2, e2, t2, w2, end_x, end_y, 1.0)):
+                alpha = _atan2(sin_alpha, cos_alpha)
+                length = 2.0 * (math.pi - alpha)
+                if length < best:
+                    phi = _atan2(dy, dx)
+                    best = length
+                    h1_best = phi + math.pi + sign * alpha
+                    h2_best = phi + math.pi - sign * alpha
     # Both headings on interval bounds: plain Dubins maneuvers.
-    for h1 in (a1, a1 + w1):
-        for h2 in (a2, a2 + w2):
-            length = dubins_length_kernel(x1, y1, h1, x2, y2, h2, 1.0)
+    for h1, s, c in ((a1, s1, c1), (b1, t1, e1)):
+        sa, ca = s * ux - c * uy, c * ux + s * uy
+        for h2, sb0, cb0 in ((a2, s2, c2), (b2, t2, e2)):
+            length = shortest_length(sa, ca, sb0 * ux - cb0 * uy, cb0 * ux + sb0 * uy,
+                                     _mod2pi(h2 - h1), d)
             if length < best:
                 best = length
                 h1_best = h1
                 h2_best = h2
     # Start heading on a bound, arrival free.
-    for h1 in (a1, a1 + w1):
-        length, h2 = _bound_to_free(x1, y1, h1, x2, y2, a2, w2)
+    for h1, s, c in ((a1, s1, c1), (b1, t1, e1)):
+        length, h2 = _bound_to_free(x1, y1, h1, s, c, x2, y2, c2, s2, e2, t2, w2, best)
         if length < best:
             best = length
             h1_best = h1
             h2_best = h2
     # Arrival on a bound, start free: the same families on the reversed path
     # (reversing a path and turning every heading by pi keeps its length).
-    for h2 in (a2, a2 + w2):
-        length, h1r = _bound_to_free(x2, y2, h2 + math.pi, x1, y1, a1 + math.pi, w1)
+    for h2, s, c in ((a2, s2, c2), (b2, t2, e2)):
+        length, h1r = _bound_to_free(x2, y2, h2 + math.pi, -s, -c, x1, y1, -c1, -s1, -e1, -t1,
+                                     w1, best)
         if length < best:
             best = length
             h1_best = h1r + math.pi
