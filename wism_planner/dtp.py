@@ -56,9 +56,9 @@ _UPPER_BOUND_SAFETY = 1.3
 # A lower-bound iteration's work, in units of one step of its shortest walk: a DIP for
 # every dirty interval pair (worth this many steps) and the walk over all pairs, once
 # per state of its starting location; a first guess of the seconds per unit (later
-# ones use the measured rate).
-_DIP_UNITS = 20
-_LOWER_BOUND_SECONDS_PER_UNIT = 1e-7
+# ones use the measured rate).  At n = 500 a DIP takes about 0.5 us, a step 2-3 ns.
+_DIP_UNITS = 200
+_LOWER_BOUND_SECONDS_PER_UNIT = 3e-9
 # Sweeps over all headings per polish step size.
 _POLISH_SWEEPS = 3
 # Upper-bound candidates per location besides two per interval (bound, midpoint): the
