@@ -31,7 +31,9 @@ For each model file (default: the shipped model):
    estimate / cost (``--wiris`` adds the same for near-exact window costs: the
    windowing's own ceiling).
 3. Speed on one core at n = 100: microseconds per window uncached and cached, tour
-   estimates per second with every window cached, and the evaluation rate of the EA.
+   estimates per second with every window cached, and the evaluation rate of the EA;
+   then the EA-like workload: reversal mutants of a converged population's members
+   with the table warm, summed whole and from the parent's estimate.
 
 `python benchmarks/surrogate.py --models a.npz b.npz --samples 4000 --sequences 20`
 """
@@ -39,13 +41,15 @@ For each model file (default: the shipped model):
 import argparse
 import time
 
+import numba as nb
 import numpy as np
 
 from wism_planner.dtp import solve_dtp
 from wism_planner.ea import EAParameters, evolve, random_population, simple_inversion
 from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
-from wism_planner.surrogate import DEFAULT_MODEL, load_model, TourEstimator
+from wism_planner.surrogate import (DEFAULT_MODEL, inversion_estimate, load_model,
+                                    sequence_estimate, TourEstimator)
 from wism_planner.windows import WindowedIris, windows
 
 
@@ -149,6 +153,51 @@ def speed(model, rng):
         result.evaluations / result.elapsed
 
 
+@nb.njit(nogil=True)
+def _mutant_estimates(population, fitness, origins, children, whole, pts, model, cache, work):
+    """Estimate each mutant, summed whole or from its parent's estimate."""
+    total = 0.0
+    for c in range(children.shape[0]):
+        a, i, j = origins[c, 0], origins[c, 1], origins[c, 2]
+        if whole:
+            total += sequence_estimate(pts, children[c], model, cache, work)
+        else:
+            total += inversion_estimate(pts, population[a], fitness[a], i, j, children[c],
+                                        model, cache, work)
+    return total
+
+
+def ea_like_speed(model, rng, mutants=20000):
+    """Tours/s on the EA's mutants: (summed whole, from the parent's estimate)."""
+    points = random_instance(100, 1.0, seed=303)
+    estimator = TourEstimator(points, model)
+    run = evolve(random_population(100, 100, rng), EAParameters(), surrogate=estimator,
+                 seed=2, deadline=time.perf_counter() + 2.0)
+    population = run.final_population
+    fitness = estimator.population_estimates(population)
+    arguments = estimator.kernel_arguments()
+
+    def batch():
+        origins = np.empty((mutants, 3), dtype=np.int64)
+        children = np.empty((mutants, 100), dtype=np.int64)
+        for c in range(mutants):
+            i, j = np.sort(rng.choice(100, 2, replace=False))
+            origins[c] = (rng.integers(len(population)), i, j)
+            simple_inversion(population[origins[c, 0]], i, j, children[c])
+        return origins, children
+
+    # Warm: the table holds what earlier generations of mutants looked up.
+    for whole in (True, False):
+        _mutant_estimates(population, fitness, *batch(), whole, *arguments)
+    rates = []
+    for whole in (True, False):
+        origins, children = batch()
+        t0 = time.perf_counter()
+        _mutant_estimates(population, fitness, origins, children, whole, *arguments)
+        rates.append(mutants / (time.perf_counter() - t0))
+    return rates
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -205,6 +254,11 @@ def main():
         uncached, cached, tours, ea_rate = speed(model, rng)
         print(f'  {path}: {1e6 * uncached:.3f} | {1e6 * cached:.4f} | {tours:,.0f} | '
               f'{ea_rate:,.0f}')
+    print('\nEA-like workload (one core, n = 100, reversal mutants, warm table): tours/s '
+          'summed whole | from the parent estimate')
+    for path, model in models:
+        whole, delta = ea_like_speed(model, rng)
+        print(f'  {path}: {whole:,.0f} | {delta:,.0f}')
 
 
 if __name__ == '__main__':

@@ -155,11 +155,19 @@ def test_mutation_probability_splits_inversion_and_crossover(mutation_probabilit
     parent = np.random.default_rng(1).permutation(n)
     population = np.tile(parent, (8, 1))
     offspring = np.empty((20000, n), dtype=np.int64)
+    origins = np.empty((20000, 3), dtype=np.int64)
     _breed(population, np.zeros(8), offspring, 3, mutation_probability, seed_state(7),
-           np.zeros(n, dtype=np.bool_))
+           np.zeros(n, dtype=np.bool_), origins)
     inverted = np.mean(np.any(offspring != parent, axis=1))
     # Standard error at most 0.0036.
     assert inverted == pytest.approx(mutation_probability, abs=0.015)
+    # Each mutant's origin names its parent and the reversed stretch.
+    for child, (a, i, j) in zip(offspring, origins):
+        assert 0 <= i < j < n
+        if a >= 0:
+            expected = population[a].copy()
+            expected[i:j + 1] = expected[i:j + 1][::-1]
+            assert np.array_equal(child, expected)
 
 
 def test_selection_keeps_the_elite_and_truncates_the_offspring():

@@ -21,9 +21,9 @@ import pytest
 
 from wism_planner.dtp import solve_dtp
 from wism_planner.instances import random_instance
-from wism_planner.surrogate import (DEFAULT_MODEL, feature_count, FEATURE_SETS, load_model,
-                                    ModelFileError, SurrogateModel, TourEstimator,
-                                    window_features)
+from wism_planner.surrogate import (DEFAULT_MODEL, feature_count, FEATURE_SETS,
+                                    inversion_estimate, load_model, ModelFileError,
+                                    SurrogateModel, TourEstimator, window_features)
 from wism_planner.windows import WindowedIris, windows
 
 
@@ -131,6 +131,26 @@ def test_estimate_is_the_mean_window_cost_and_reversal_symmetric():
                                rtol=1e-12)
     assert estimator.tour_estimate(np.roll(seq, 7)) == pytest.approx(
         estimator.tour_estimate(seq), rel=1e-12)
+
+
+@pytest.mark.parametrize('n', [7, 8, 9, 25])
+def test_inversion_estimate_is_the_whole_sum(n):
+    """A mutant's estimate from its parent's equals (1/w) Σ of its own windows, any cuts."""
+    points = random_instance(n, 1.0, seed=n)
+    estimator = TourEstimator(points, random_model())
+    pts, model, cache, work = estimator.kernel_arguments()
+    parent = np.random.default_rng(n).permutation(n)
+    estimate = estimator.window_costs(parent).sum() / 3
+    for i in range(n):
+        for j in range(i + 1, n):
+            child = parent.copy()
+            child[i:j + 1] = child[i:j + 1][::-1]
+            got = inversion_estimate(pts, parent, estimate, i, j, child, model, cache, work)
+            assert got == pytest.approx(estimator.window_costs(child).sum() / 3, rel=1e-12)
+    # Without a finite parent estimate the mutant is summed whole.
+    child = parent[::-1].copy()
+    got = inversion_estimate(pts, parent, np.inf, 0, n - 1, child, model, cache, work)
+    assert got == pytest.approx(estimate, rel=1e-12)
 
 
 def test_window_costs_match_the_model_on_the_windows():

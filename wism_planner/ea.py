@@ -33,7 +33,7 @@ import numba as nb
 import numpy as np
 
 from .budget import StopReason
-from .surrogate import sequence_estimate
+from .surrogate import inversion_estimate, sequence_estimate
 from .validation import check_options, Interval, option
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -153,18 +153,26 @@ def _tournament(fitness, size, state):
 
 @nb.njit(cache=True, nogil=True)
 def _breed(population, fitness, offspring, tournament_size, mutation_probability, state,
-           used):
-    """Fill ``offspring`` with one child per row (lines 4-10 of Algorithm 1)."""
+           used, origins):
+    """
+    Fill ``offspring`` with one child per row (lines 4-10 of Algorithm 1).
+
+    ``origins[c]`` gets (parent, i, j) of a mutant, (-1, i, j) of a crossover child.
+    """
     n = population.shape[1]
     for c in range(offspring.shape[0]):
         a = _tournament(fitness, tournament_size, state)
         if _uniform(state) < mutation_probability:
             i, j = _cut_points(state, n)
             simple_inversion(population[a], i, j, offspring[c])
+            origins[c, 0] = a
         else:
             b = _tournament(fitness, tournament_size, state)
             i, j = _cut_points(state, n)
             order_crossover(population[a], population[b], i, j, offspring[c], used)
+            origins[c, 0] = -1
+        origins[c, 1] = i
+        origins[c, 2] = j
 
 
 @nb.njit(cache=True, nogil=True)
@@ -194,16 +202,24 @@ def _select(population, fitness, offspring, offspring_fitness, elite_size, best,
 
 @nb.njit(cache=True, nogil=True)
 def _surrogate_generations(population, fitness, offspring, offspring_fitness, settings,
-                           mutation_probability, state, used, best, best_value, generations,
-                           pts, model, cache, work):
+                           mutation_probability, state, used, origins, best, best_value,
+                           generations, pts, model, cache, work):
     """Run ``generations`` generations with WiSM fitness; return the number of improvements."""
     tournament_size, elite_size = settings[0], settings[1]
     improvements = 0
     for _ in range(generations):
         _breed(population, fitness, offspring, tournament_size, mutation_probability, state,
-               used)
+               used, origins)
         for c in range(offspring.shape[0]):
-            offspring_fitness[c] = sequence_estimate(pts, offspring[c], model, cache, work)
+            a = origins[c, 0]
+            if a >= 0:
+                # A mutant differs from its parent in the windows across the two cuts.
+                offspring_fitness[c] = inversion_estimate(
+                    pts, population[a], fitness[a], origins[c, 1], origins[c, 2],
+                    offspring[c], model, cache, work)
+            else:
+                offspring_fitness[c] = sequence_estimate(pts, offspring[c], model, cache,
+                                                         work)
         if _select(population, fitness, offspring, offspring_fitness, elite_size, best,
                    best_value):
             improvements += 1
@@ -302,6 +318,7 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     offspring = np.empty_like(population)
     offspring_fitness = np.empty(size)
     used = np.zeros(n, dtype=np.bool_)
+    origins = np.zeros((size, 3), dtype=np.int64)
     if surrogate is not None:
         pts, model, cache, work = surrogate.kernel_arguments()
 
@@ -362,12 +379,12 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
         if surrogate is not None:
             improvements = _surrogate_generations(
                 population, fitness, offspring, offspring_fitness, settings, p_m, state,
-                used, best, best_value, todo, pts, model, cache, work)
+                used, origins, best, best_value, todo, pts, model, cache, work)
         else:
             # Slow evaluators are checked between individuals; an interrupted
             # generation is dropped.
             _breed(population, fitness, offspring, parameters.tournament_size, p_m, state,
-                   used)
+                   used, origins)
             for c in range(size):
                 if interrupted():
                     break

@@ -297,6 +297,40 @@ def sequence_estimate(pts, sequence, model, cache, work):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
+def inversion_estimate(pts, parent, estimate, i, j, child, model, cache, work):
+    """
+    C̃_w (eq. 9) of ``child``, ``parent`` with positions i..j (i < j) reversed.
+
+    From the parent's ``estimate``: only the windows across the two cuts change (one
+    inside the reversed stretch is the reverse of a parent's window, the same canonical
+    key), so 2w windows are looked up instead of n.  Falls back to the whole sum for
+    short tours or an unknown (non-finite) ``estimate``.
+    """
+    n = parent.shape[0]
+    keys, values, stats = cache
+    idx = work[0]
+    w = idx.shape[0] - 1
+    if n < 2 * (w + 1) or not math.isfinite(estimate):
+        return sequence_estimate(pts, child, model, cache, work)
+    delta = 0.0
+    for cut in range(2):
+        # Windows starting at i - w .. i - 1 hold the cut before i, those at j - w + 1 .. j
+        # the cut after j; the second range skips starts the first has (also modulo n).
+        low = i - w if cut == 0 else max(j - w + 1, i)
+        high = i - 1 if cut == 0 else min(j, n + i - w - 1)
+        for start in range(low, high + 1):
+            for side in range(2):
+                # Arrays only on the hit path, as in sequence_estimate.
+                key = _window_key(child if side == 0 else parent, start % n, idx)
+                slot, hit = _lookup(keys, values, stats, key)
+                if not hit:
+                    keys[slot] = key
+                    values[slot] = _predict_window(pts, idx, model, work)
+                delta += values[slot] if side == 0 else -values[slot]
+    return estimate + delta / w
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
 def chain_cost(pts, chain, length, n, model, cache, work):
     """
     Return the summed cost (unit radius) of the windows inside ``chain[:length]``.
