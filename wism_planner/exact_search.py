@@ -60,6 +60,12 @@ _KICK_WINDOW = 12
 # iterated search, before the deadline is checked again (a few milliseconds).
 _CHUNK_STEPS = 100
 _CHUNK_KICKS = 4
+# After this many kicks per target without a new best, a kicked tour up to this fraction
+# longer than the current one is accepted too (the best is kept aside): n = 100, 10 s,
+# d = 1 / 10: C_r 0.477 / 0.353 -> 0.471 / 0.351; accepting from the first kick gave
+# 0.471 / 0.349 but 0.492 / 0.379 at 1 s (0.487 / 0.374 without; stale-gated 0.486 / 0.378).
+_STALE_KICKS_PER_TARGET = 2
+_ACCEPT_LONGER = 1e-3
 # A round of search_round: IRIS to this resolution and gap, in at most this share of
 # the round, re-heads the tour; the local search goes on from its headings.
 _ROUND_K_MAX = 256
@@ -361,16 +367,19 @@ def _double_bridge(tour, pos, state, window, scratch):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, best_cost,
-             scratch, touched, saved_tour, saved_head, moves):
+             scratch, touched, saved_tour, saved_head, moves, best_tour, best_head, stale):
     """
-    Kick, descend, keep if shorter: ``kicks`` times; returns (cost, kicks kept).
+    Kick and descend ``kicks`` times, keeping what is shorter; returns (best cost, new bests).
 
-    The tour enters at a local optimum of cost ``best_cost`` and leaves at the best
-    one found.
+    ``best_tour``/``best_head`` hold the best tour, of ``best_cost``; ``tour``/``head``
+    the current one, a local optimum.  ``stale[0]`` counts the kicks since the last new
+    best: past _STALE_KICKS_PER_TARGET per target, a kick that lengthens the current
+    tour by less than _ACCEPT_LONGER is kept too.
     """
     n = tour.shape[0]
     kept = 0
     window = min(_KICK_WINDOW, n - 1)
+    current = _tour_cost(pts, tour, head)
     for _ in range(kicks):
         saved_tour[:] = tour
         saved_head[:] = head
@@ -385,9 +394,16 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
                            touched, moves):
             pass
         cost = _tour_cost(pts, tour, head)
+        stale[0] += 1
         if cost < best_cost - _EPS:
             best_cost = cost
+            best_tour[:] = tour
+            best_head[:] = head
             kept += 1
+            stale[0] = 0
+        slack = _ACCEPT_LONGER if stale[0] >= _STALE_KICKS_PER_TARGET * n else 0.0
+        if cost < current * (1.0 + slack) - _EPS:
+            current = cost
         else:
             tour[:] = saved_tour
             head[:] = saved_head
@@ -462,12 +478,17 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         state = np.array([np.random.default_rng(seed).integers(1, 2**63)], dtype=np.uint64)
         saved_tour = np.empty_like(tour)
         saved_head = np.empty_like(head)
+        best_tour = tour.copy()
+        best_head = head.copy()
+        stale = np.zeros(1, dtype=np.int64)
         while not deadline.expired() and (max_kicks is None or kicks < max_kicks):
             chunk = _CHUNK_KICKS if max_kicks is None else min(_CHUNK_KICKS, max_kicks - kicks)
             cost, more = _iterate(pts, tour, pos, head, neighbours, active, cursor, chunk,
-                                  state, cost, scratch, touched, saved_tour, saved_head, moves)
+                                  state, cost, scratch, touched, saved_tour, saved_head, moves,
+                                  best_tour, best_head, stale)
             kept += more
             kicks += chunk
+        tour, head = best_tour, best_head
     if not cost < start_cost:
         tour, head, cost = start_tour, start_head, start_cost
     tour = start_at_zero(tour)
