@@ -34,8 +34,8 @@ import numba as nb
 import numpy as np
 
 from .budget import StopReason
-from .dubins import (_atan2, _mod2pi, _wrap_pi, check_turning_radius, chord_frame,
-                     dubins_length_kernel, relative_sincos, sample_maneuver, shortest_length,
+from .dubins import (_atan2, _mod2pi, _wrap_pi, batch_lengths, check_turning_radius,
+                     chord_frame, dubins_length_kernel, relative_sincos, sample_maneuver,
                      TWO_PI)
 from .intervals import dip_kernel
 from .validation import check_options, check_points, check_sequence, Interval, option
@@ -64,6 +64,7 @@ _POLISH_SWEEPS = 3
 # Upper-bound candidates per location besides two per interval (bound, midpoint): the
 # lower bound's arrival and departure headings and the three leg headings.
 _FIXED_CANDIDATES = 5
+_NO_HEADINGS = np.zeros(0)
 # Intervals a location has room for at first (doubled when full).
 _INITIAL_ROWS = 8
 
@@ -281,22 +282,27 @@ def _dubins_matrix(points, candidates, n_candidates, closed, weights, offsets):
     """Fill the edge blocks of ``weights`` with unit-radius Dubins lengths (candidates)."""
     n = points.shape[0]
     n_edges = n if closed else n - 1
-    # Each candidate's sine and cosine relative to an edge's chord, once per edge.
-    sin_to = np.empty(candidates.shape[1])
-    cos_to = np.empty(candidates.shape[1])
+    # Rows of the word formulas' arguments (dubins.batch_lengths, vectorised): each
+    # candidate's sine and cosine relative to an edge's chord are computed once per edge.
+    args = np.empty((6, candidates.shape[1]))
     for e in range(n_edges):
         k = (e + 1) % n
         ux, uy, d = chord_frame(points[k, 0] - points[e, 0], points[k, 1] - points[e, 1])
         stride = n_candidates[k]
         heads = candidates[k]
         for b in range(stride):
-            sin_to[b], cos_to[b] = relative_sincos(heads[b], ux, uy)
+            args[2, b], args[3, b] = relative_sincos(heads[b], ux, uy)
+            args[5, b] = d
         for a in range(n_candidates[e]):
             sa, ca = relative_sincos(candidates[e, a], ux, uy)
-            row = offsets[e] + a * stride
             for b in range(stride):
-                m = _mod2pi(heads[b] - candidates[e, a])
-                weights[row + b] = shortest_length(sa, ca, sin_to[b], cos_to[b], m, d)
+                args[0, b] = sa
+                args[1, b] = ca
+                args[4, b] = _mod2pi(heads[b] - candidates[e, a])
+            row = offsets[e] + a * stride
+            batch_lengths(args[0, :stride], args[1, :stride], args[2, :stride],
+                          args[3, :stride], args[4, :stride], args[5, :stride],
+                          weights[row:row + stride])
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -420,6 +426,47 @@ def _lower_bound_headings(points, starts, widths, choice, closed, out_heads):
         out_heads[k, 0] = h2
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _upper_bound_candidates(points, starts, widths, counts, choice, closed, incumbent,
+                            candidates):
+    """
+    Fill ``candidates`` (n, m) with each location's upper-bound headings; return counts.
+
+    Per location: its interval bounds and midpoints, the lower bound's arrival and
+    departure headings, the three leg headings and, if ``incumbent`` has a row per
+    location, the incumbent's heading.
+    """
+    n = points.shape[0]
+    lb_heads = np.empty((n, 2))
+    _lower_bound_headings(points, starts, widths, choice, closed, lb_heads)
+    legs = np.empty((n, 3))
+    leg_headings(points, closed, legs)
+    has_incumbent = incumbent.shape[0] == n
+    n_candidates = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = counts[i]
+        for a in range(k):
+            candidates[i, a] = starts[i, a]
+            candidates[i, k + a] = starts[i, a] + 0.5 * widths[i, a]
+        candidates[i, 2 * k] = lb_heads[i, 0]
+        candidates[i, 2 * k + 1] = lb_heads[i, 1]
+        for j in range(3):
+            candidates[i, 2 * k + 2 + j] = legs[i, j]
+        if has_incumbent:
+            candidates[i, 2 * k + 5] = incumbent[i]
+        n_candidates[i] = 2 * k + _FIXED_CANDIDATES + has_incumbent
+    return n_candidates
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _picked_headings(candidates, choice):
+    """Return each location's chosen candidate heading, in [0, 2*pi)."""
+    out = np.empty(choice.shape[0])
+    for i in range(choice.shape[0]):
+        out[i] = _mod2pi(candidates[i, choice[i]])
+    return out
+
+
 @dataclass(frozen=True)
 class IrisParameters:
     """When IRIS stops refining: the finest resolution and the gap that is good enough."""
@@ -476,7 +523,7 @@ class _IrisState:
     def _grow(self):
         """Double the room of every full location (and the interval arrays if needed)."""
         full = self.counts >= self.rows
-        if not np.any(full):
+        if not full.any():
             return
         rows = np.where(full, 2 * self.rows, self.rows)
         offsets = _block_offsets(rows, self.closed)
@@ -496,8 +543,10 @@ class _IrisState:
     def lower_bound_work(self):
         """Return the next lower bound's work: DIPs to recompute and the walk's steps."""
         counts = self.counts
-        following = np.roll(counts, -1) if self.closed else counts[1:]
-        walk = int(np.dot(counts[:len(following)], following))
+        # Slices, not np.roll: this runs every iteration, also on 4-target windows.
+        walk = int(counts[:-1] @ counts[1:])
+        if self.closed:
+            walk += int(counts[-1] * counts[0])
         starts = int(counts.min()) if self.closed else 1
         return _DIP_UNITS * int(_dirty_pairs(counts, self.dirty, self.closed)) + starts * walk
 
@@ -516,34 +565,22 @@ class _IrisState:
     def upper_bound_work(self):
         """Return the next upper bound's work: candidate pairs, and the polish per target."""
         m = 2 * self.counts + _FIXED_CANDIDATES + 1
-        return int(np.dot(m, np.roll(m, -1))) + _POLISH_UNITS_PER_TARGET * len(m)
+        return int(m[:-1] @ m[1:] + m[-1] * m[0]) + _POLISH_UNITS_PER_TARGET * len(m)
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
         n = self.points.shape[0]
-        lb_heads = np.empty((n, 2))
-        _lower_bound_headings(self.points, self.starts, self.widths, self.choice, self.closed,
-                              lb_heads)
-        legs = np.empty((n, 3))
-        leg_headings(self.points, self.closed, legs)
         extra = _FIXED_CANDIDATES + (incumbent is not None)
-        m = 2 * int(self.counts.max()) + extra
-        candidates = np.zeros((n, m))
-        n_candidates = 2 * self.counts + extra
-        for i in range(n):
-            k = self.counts[i]
-            candidates[i, :k] = self.starts[i, :k]
-            candidates[i, k:2 * k] = self.starts[i, :k] + 0.5 * self.widths[i, :k]
-            candidates[i, 2 * k:2 * k + 2] = lb_heads[i]
-            candidates[i, 2 * k + 2:2 * k + 5] = legs[i]
-            if incumbent is not None:
-                candidates[i, 2 * k + 5] = incumbent[i]
+        candidates = np.zeros((n, 2 * int(self.counts.max()) + extra))
+        n_candidates = _upper_bound_candidates(
+            self.points, self.starts, self.widths, self.counts, self.choice, self.closed,
+            _NO_HEADINGS if incumbent is None else incumbent, candidates)
         offsets = _block_offsets(n_candidates, self.closed)
         weights = np.empty(offsets[-1])
         _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights, offsets)
         choice = np.zeros(n, dtype=np.int64)
         _shortest_walk(weights, offsets, n_candidates, n_candidates, self.closed, choice)
-        headings = np.array([_mod2pi(candidates[i, choice[i]]) for i in range(n)])
+        headings = _picked_headings(candidates, choice)
         step = TWO_PI / max(int(self.counts.max()), 4)
         cost = _polish(self.points, headings, self.closed, step)
         return cost, headings

@@ -51,12 +51,13 @@ _NOISE = 1e-14
 
 def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
     """
-    Numba's inline cost model for the formula set: inline only into the batch kernel.
+    Numba's inline cost model for the formula set: inline only into the batch kernels.
 
-    LLVM vectorises the batch kernel's loop only when no call is left in its body;
-    everywhere else a plain call compiles in a fraction of the time.
+    LLVM vectorises a loop only when no call is left in its body: batch_lengths gets
+    the words, dubins_lengths_kernel the relative frame.  Everywhere else a plain call
+    compiles in a fraction of the time (an inlined copy of the words costs about 4 s).
     """
-    return caller_info.func_id.func_name == 'dubins_lengths_kernel'
+    return caller_info.func_id.func_name in ('batch_lengths', 'dubins_lengths_kernel')
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -265,7 +266,7 @@ def _words(sa, ca, sb, cb, m, d):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _batch_length(sa, ca, sb, cb, m, d):
+def batch_length(sa, ca, sb, cb, m, d):
     """Length of the shortest word for unit radius, branch-free (for vectorised loops)."""
     w = _words(sa, ca, sb, cb, m, d)
     return min(min(w[0], w[3]), min(w[6], w[9]), min(w[12], w[15]))
@@ -376,17 +377,38 @@ def dubins_word_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
-def dubins_lengths_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius, out):
+def batch_lengths(sa, ca, sb, cb, m, d, out):
     """
-    Fill ``out[i]`` with the length between configurations given as 1-D arrays.
+    Fill ``out[i]`` with the unit-radius length for the word formulas' arguments at i.
 
-    Contiguous 1-D inputs let LLVM vectorise the branch-free word evaluation
-    (about 6x faster than the same loop over rows of an (N, 3) array).
+    The arguments are contiguous 1-D arrays: the branch-free words vectorise here (and
+    only here, the one loop the formula set is inlined into).
     """
     for i in range(out.shape[0]):
-        sa, ca, sb, cb, m, d = _relative(x1[i], y1[i], theta1[i], x2[i], y2[i], theta2[i],
-                                         turning_radius)
-        out[i] = _batch_length(sa, ca, sb, cb, m, d) * turning_radius
+        out[i] = batch_length(sa[i], ca[i], sb[i], cb[i], m[i], d[i])
+
+
+# Pairs per block of dubins_lengths_kernel: its argument rows stay in the L1 cache.
+_BLOCK = 256
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def dubins_lengths_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius, out):
+    """Fill ``out[i]`` with the length between configurations given as 1-D arrays."""
+    n = out.shape[0]
+    args = np.empty((6, _BLOCK))
+    for start in range(0, n, _BLOCK):
+        size = min(_BLOCK, n - start)
+        for k in range(size):
+            i = start + k
+            (args[0, k], args[1, k], args[2, k], args[3, k], args[4, k],
+             args[5, k]) = _relative(x1[i], y1[i], theta1[i], x2[i], y2[i], theta2[i],
+                                     turning_radius)
+        block = out[start:start + size]
+        batch_lengths(args[0, :size], args[1, :size], args[2, :size], args[3, :size],
+                      args[4, :size], args[5, :size], block)
+        for k in range(size):
+            block[k] *= turning_radius
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
