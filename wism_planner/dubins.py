@@ -345,10 +345,16 @@ def chord_frame(dx, dy):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def to_chord(s, c, ux, uy):
+    """Return (sin, cos) of a heading given as (s, c), relative to the chord (ux, uy)."""
+    return s * ux - c * uy, c * ux + s * uy
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def relative_sincos(theta, ux, uy):
     """Return (sin, cos) of heading ``theta`` (rad) relative to the chord direction (ux, uy)."""
     s, c = _sincos(theta)
-    return s * ux - c * uy, c * ux + s * uy
+    return to_chord(s, c, ux, uy)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)

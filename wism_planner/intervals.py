@@ -30,7 +30,7 @@ import numba as nb
 import numpy as np
 
 from .dubins import (_atan2, _FMA, _in_arc, _mod2pi, _mod2pi_near, _sincos, check_turning_radius,
-                     chord_frame, shortest_length, TWO_PI)
+                     chord_frame, shortest_length, to_chord, TWO_PI)
 
 # Headings within this angle outside an interval still count as inside.  Erring on the
 # permissive side can only lower the DIP, which keeps it a valid lower bound.
@@ -157,10 +157,10 @@ def dip_kernel(x1, y1, a1, w1, x2, y2, a2, w2):
                     h2_best = phi + math.pi - sign * alpha
     # Both headings on interval bounds: plain Dubins maneuvers.
     for h1, s, c in ((a1, s1, c1), (b1, t1, e1)):
-        sa, ca = s * ux - c * uy, c * ux + s * uy
-        for h2, sb0, cb0 in ((a2, s2, c2), (b2, t2, e2)):
-            length = shortest_length(sa, ca, sb0 * ux - cb0 * uy, cb0 * ux + sb0 * uy,
-                                     _mod2pi(h2 - h1), d)
+        sa, ca = to_chord(s, c, ux, uy)
+        for h2, s_end, c_end in ((a2, s2, c2), (b2, t2, e2)):
+            sb, cb = to_chord(s_end, c_end, ux, uy)
+            length = shortest_length(sa, ca, sb, cb, _mod2pi(h2 - h1), d)
             if length < best:
                 best = length
                 h1_best = h1
