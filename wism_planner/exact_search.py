@@ -177,6 +177,12 @@ def _activate_around(tour, pos, active, t):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
+def _oriented_leg(pts, a, ha, b, hb, direction):
+    """Return the leg between a and b in tour order: a -> b for ``direction`` 1, else b -> a."""
+    return _leg(pts, a, ha, b, hb) if direction == 1 else _leg(pts, b, hb, a, ha)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
 def _two_opt(pts, tour, pos, head, neighbours, a, touched):
     """
     Apply the first improving 2-opt move that makes a neighbour adjacent to a.
@@ -187,37 +193,27 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched):
     i = pos[a]
     for direction in (1, -1):
         b = tour[(i + direction) % n]
-        # The leg between a and b, in tour order.
-        old_ab = _leg(pts, a, head[a], b, head[b]) if direction == 1 else \
-            _leg(pts, b, head[b], a, head[a])
+        # Legs in tour order: a before b when direction is 1, after it when -1.
+        old_ab = _oriented_leg(pts, a, head[a], b, head[b], direction)
         for m in range(neighbours.shape[1]):
             c = neighbours[a, m]
             j = pos[c]
             d = tour[(j + direction) % n]
             if c == b or d == a:
                 continue
-            if direction == 1:
-                # ... a b ... c d ...  ->  ... a c^ ... b^ d ...
-                old = old_ab + _leg(pts, c, head[c], d, head[d])
-                if old - _dist(pts, a, c) - _dist(pts, b, d) <= _EPS:
-                    continue
-                new = _leg(pts, a, head[a], c, head[c] + PI) + \
-                    _leg(pts, b, head[b] + PI, d, head[d])
-                if new < old - _EPS:
+            # ... a b ... c d ...  ->  ... a c^ ... b^ d ...  (mirrored for direction -1)
+            old = old_ab + _oriented_leg(pts, c, head[c], d, head[d], direction)
+            if old - _dist(pts, a, c) - _dist(pts, b, d) <= _EPS:
+                continue
+            new = _oriented_leg(pts, a, head[a], c, head[c] + PI, direction) + \
+                _oriented_leg(pts, b, head[b] + PI, d, head[d], direction)
+            if new < old - _EPS:
+                if direction == 1:
                     _reverse(tour, pos, head, (i + 1) % n, j)
-                    touched[:] = np.array([a, b, c, d, a, c])
-                    return True
-            else:
-                # ... d c ... b a ...  ->  ... d b^ ... c^ a ...
-                old = old_ab + _leg(pts, d, head[d], c, head[c])
-                if old - _dist(pts, a, c) - _dist(pts, b, d) <= _EPS:
-                    continue
-                new = _leg(pts, d, head[d], b, head[b] + PI) + \
-                    _leg(pts, c, head[c] + PI, a, head[a])
-                if new < old - _EPS:
+                else:
                     _reverse(tour, pos, head, j, (i - 1) % n)
-                    touched[:] = np.array([a, b, c, d, a, c])
-                    return True
+                touched[:] = np.array([a, b, c, d, a, c])
+                return True
     return False
 
 
@@ -367,19 +363,19 @@ def _double_bridge(tour, pos, state, window, scratch):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, best_cost,
-             scratch, touched, saved_tour, saved_head, moves, best_tour, best_head, stale):
+             current, scratch, touched, saved_tour, saved_head, moves, best_tour, best_head,
+             stale):
     """
-    Kick and descend ``kicks`` times, keeping what is shorter; returns (best cost, new bests).
+    Kick and descend ``kicks`` times; returns (best cost, current cost, new bests).
 
     ``best_tour``/``best_head`` hold the best tour, of ``best_cost``; ``tour``/``head``
-    the current one, a local optimum.  ``stale[0]`` counts the kicks since the last new
-    best: past _STALE_KICKS_PER_TARGET per target, a kick that lengthens the current
-    tour by less than _ACCEPT_LONGER is kept too.
+    the current one, a local optimum of cost ``current``.  ``stale[0]`` counts the kicks
+    since the last new best: past _STALE_KICKS_PER_TARGET per target, a kick that
+    lengthens the current tour by less than _ACCEPT_LONGER is kept too.
     """
     n = tour.shape[0]
     kept = 0
     window = min(_KICK_WINDOW, n - 1)
-    current = _tour_cost(pts, tour, head)
     for _ in range(kicks):
         saved_tour[:] = tour
         saved_head[:] = head
@@ -409,7 +405,7 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
             head[:] = saved_head
             for i in range(n):
                 pos[tour[i]] = i
-    return best_cost, kept
+    return best_cost, current, kept
 
 
 class SearchResult(NamedTuple):
@@ -481,11 +477,13 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         best_tour = tour.copy()
         best_head = head.copy()
         stale = np.zeros(1, dtype=np.int64)
+        current = cost
         while not deadline.expired() and (max_kicks is None or kicks < max_kicks):
             chunk = _CHUNK_KICKS if max_kicks is None else min(_CHUNK_KICKS, max_kicks - kicks)
-            cost, more = _iterate(pts, tour, pos, head, neighbours, active, cursor, chunk,
-                                  state, cost, scratch, touched, saved_tour, saved_head, moves,
-                                  best_tour, best_head, stale)
+            cost, current, more = _iterate(pts, tour, pos, head, neighbours, active, cursor,
+                                           chunk, state, cost, current, scratch, touched,
+                                           saved_tour, saved_head, moves, best_tour, best_head,
+                                           stale)
             kept += more
             kicks += chunk
         tour, head = best_tour, best_head
