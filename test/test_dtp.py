@@ -201,3 +201,27 @@ def test_bad_input_raises(points, sequence, kwargs, message):
     """Bad points, sequences and parameters raise ValueError saying what is wrong."""
     with pytest.raises(ValueError, match=message):
         solve_dtp(points, sequence, **kwargs)
+
+
+@pytest.mark.parametrize('closed', [False, True])
+@pytest.mark.parametrize('k_max, gap_tolerance', [(1, 0.0), (16, 0.0), (64, 1e-2)])
+def test_clock_free_and_timed_runs_agree(hard_instance, closed, k_max, gap_tolerance):
+    """
+    Without a clock IRIS runs as one numba loop; the timed run steps it from Python.
+
+    Both are the same algorithm on the same kernels (only the clock checks differ), so
+    they give the same bound, splits and tour; a seeded run is never longer than its
+    seed.
+    """
+    n = len(hard_instance)
+    sequence = np.random.default_rng(n).permutation(n)
+    kwargs = {'closed': closed, 'k_max': k_max, 'gap_tolerance': gap_tolerance}
+    free = solve_dtp(hard_instance, sequence, **kwargs)
+    timed = solve_dtp(hard_instance, sequence, time_limit=1e6, **kwargs)
+    assert free.lower_bound == pytest.approx(timed.lower_bound, rel=1e-12, abs=1e-12)
+    assert free.cost == pytest.approx(timed.cost, rel=1e-12, abs=1e-12)
+    assert (free.intervals, free.iterations, free.resolution, free.stop_reason) == \
+        (timed.intervals, timed.iterations, timed.resolution, timed.stop_reason)
+    start = np.random.default_rng(1).uniform(0.0, 2.0 * np.pi, n)
+    seeded = solve_dtp(hard_instance, sequence, initial_headings=start, **kwargs)
+    assert seeded.cost <= sum(leg_lengths(hard_instance, sequence, start, 1.0, closed)) + 1e-9

@@ -24,7 +24,9 @@ lower-bound tour selects are split until it selects only intervals at the curren
 resolution, which then doubles up to ``k_max``.  Feasible tours come from a dynamic
 program over the interval bounds and the lower-bound headings, followed by a local
 heading polish.  It is anytime: it stops on the gap, on ``k_max`` or on the time limit
-and returns the best feasible tour found with its lower bound.
+and returns the best feasible tour found with its lower bound.  Without a clock (no time
+limit, no ``should_stop``) the same loop runs in numba (:func:`iris_kernel`), as it does
+for the many small windows the windowed costs and the training labels solve.
 """
 
 from dataclasses import dataclass
@@ -34,16 +36,17 @@ import numba as nb
 import numpy as np
 
 from .budget import StopReason
-from .dubins import (_atan2, _mod2pi, _wrap_pi, batch_lengths, check_turning_radius,
-                     chord_frame, dubins_length_kernel, relative_sincos, sample_maneuver,
-                     TWO_PI)
+from .dubins import (_atan2, _mod2pi, _sincos, _wrap_pi, batch_lengths, check_turning_radius,
+                     chord_frame, chord_length, dubins_length_kernel, relative_sincos,
+                     sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
 from .validation import check_options, check_points, check_sequence, Interval, option
 
 # An interval counts as at the resolution when its width is within this factor of it.
 _WIDTH_SLACK = 1.0 + 1e-9
-# Smallest heading step of the local polish (radians).
-_POLISH_MIN_STEP = 1e-7
+# Smallest heading step of the local polish (radians).  Near an optimum a heading
+# error e lengthens a leg by O(e^2): 1e-5 leaves ~1e-10, and 1e-7 took 30 % more steps.
+_POLISH_MIN_STEP = 1e-5
 # The upper bound's work in units of one candidate pair (a Dubins length and its share
 # of the dynamic program): the polish costs about this many per target, and a first
 # guess of the seconds per unit (later ones use the rate measured in the run).
@@ -131,6 +134,57 @@ def _relayout(old, old_offsets, old_rows, new_offsets, new_rows, counts, closed)
                 new[new_offsets[e] + a * new_rows[k] + b] = \
                     old[old_offsets[e] + a * old_rows[k] + b]
     return new
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _new_state(n, closed):
+    """
+    Return IRIS's first state (starts, widths, dirty, counts, rows, offsets, edges, choice).
+
+    Every location holds one full-circle interval, dirty, with room for _INITIAL_ROWS.
+    """
+    rows = np.full(n, _INITIAL_ROWS, dtype=np.int64)
+    counts = np.ones(n, dtype=np.int64)
+    starts = np.zeros((n, _INITIAL_ROWS))
+    widths = np.zeros((n, _INITIAL_ROWS))
+    widths[:, 0] = TWO_PI
+    dirty = np.zeros((n, _INITIAL_ROWS), dtype=np.bool_)
+    dirty[:, 0] = True
+    offsets = _block_offsets(rows, closed)
+    return (starts, widths, dirty, counts, rows, offsets, np.zeros(offsets[-1]),
+            np.zeros(n, dtype=np.int64))
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _grown(starts, widths, dirty, counts, rows, offsets, edges, closed):
+    """
+    Return (starts, widths, dirty, rows, offsets, edges) with double room where full.
+
+    A split adds at most one interval per location, so a location is full when its
+    intervals fill its rows; the arrays are returned unchanged if none is.
+    """
+    n = counts.shape[0]
+    new_rows = rows.copy()
+    grow = False
+    for i in range(n):
+        if counts[i] >= rows[i]:
+            new_rows[i] = 2 * rows[i]
+            grow = True
+    if not grow:
+        return starts, widths, dirty, rows, offsets, edges
+    new_offsets = _block_offsets(new_rows, closed)
+    edges = _relayout(edges, offsets, rows, new_offsets, new_rows, counts, closed)
+    room = starts.shape[1]
+    if new_rows.max() > room:
+        cap = new_rows.max()
+        new_starts = np.zeros((n, cap))
+        new_widths = np.zeros((n, cap))
+        new_dirty = np.zeros((n, cap), dtype=np.bool_)
+        new_starts[:, :room] = starts
+        new_widths[:, :room] = widths
+        new_dirty[:, :room] = dirty
+        starts, widths, dirty = new_starts, new_widths, new_dirty
+    return starts, widths, dirty, new_rows, new_offsets, edges
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -375,10 +429,20 @@ def _tour_length(points, headings, closed):
 def _polish(points, headings, closed, step):
     """Hill-climb each heading against its two legs with a shrinking step (LIO idea)."""
     n = points.shape[0]
-    # legs[i]: the leg from i to i + 1, kept current as headings move.
+    # Per leg i (i to i + 1) its chord frame and length, kept current as headings move;
+    # per heading its sine and cosine.
+    frames = np.zeros((n, 3))
     legs = np.zeros(n)
+    sines = np.empty(n)
+    cosines = np.empty(n)
+    for i in range(n):
+        sines[i], cosines[i] = _sincos(headings[i])
     for i in range(n if closed else n - 1):
-        legs[i] = _leg(points, i, (i + 1) % n, headings[i], headings[(i + 1) % n])
+        k = (i + 1) % n
+        ux, uy, d = chord_frame(points[k, 0] - points[i, 0], points[k, 1] - points[i, 1])
+        frames[i, 0], frames[i, 1], frames[i, 2] = ux, uy, d
+        legs[i] = chord_length(ux, uy, d, sines[i], cosines[i], headings[i], sines[k],
+                               cosines[k], headings[k])
     while step >= _POLISH_MIN_STEP:
         # Coordinate descent zigzags on smooth valleys: a few sweeps per step suffice.
         improved = True
@@ -387,20 +451,25 @@ def _polish(points, headings, closed, step):
             improved = False
             sweeps += 1
             for i in range(n):
-                prev = (i - 1) % n
-                nxt = (i + 1) % n
+                p = (i - 1) % n
+                k = (i + 1) % n
                 has_prev = closed or i > 0
                 has_next = closed or i < n - 1
-                h = headings[i]
-                current = (legs[prev] if has_prev else 0.0) + (legs[i] if has_next else 0.0)
+                current = (legs[p] if has_prev else 0.0) + (legs[i] if has_next else 0.0)
                 for direction in (1.0, -1.0):
-                    trial = h + direction * step
-                    before = _leg(points, prev, i, headings[prev], trial) if has_prev else 0.0
-                    after = _leg(points, i, nxt, trial, headings[nxt]) if has_next else 0.0
+                    trial = headings[i] + direction * step
+                    s, c = _sincos(trial)
+                    before = chord_length(frames[p, 0], frames[p, 1], frames[p, 2], sines[p],
+                                          cosines[p], headings[p], s, c, trial) \
+                        if has_prev else 0.0
+                    after = chord_length(frames[i, 0], frames[i, 1], frames[i, 2], s, c,
+                                         trial, sines[k], cosines[k], headings[k]) \
+                        if has_next else 0.0
                     if before + after < current - 1e-12:
                         headings[i] = _mod2pi(trial)
+                        sines[i], cosines[i] = s, c
                         if has_prev:
-                            legs[prev] = before
+                            legs[p] = before
                         if has_next:
                             legs[i] = after
                         improved = True
@@ -467,6 +536,30 @@ def _picked_headings(candidates, choice):
     return out
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _upper_bound(points, starts, widths, counts, choice, closed, incumbent):
+    """
+    Return (cost, headings) of the best tour over the upper-bound candidates, polished.
+
+    The candidates are those of :func:`_upper_bound_candidates` (``incumbent``: headings
+    of a known tour, or an empty array); the dynamic program picks the shortest walk
+    over them and the polish refines it.
+    """
+    n = points.shape[0]
+    has_incumbent = incumbent.shape[0] == n
+    candidates = np.zeros((n, 2 * counts.max() + _FIXED_CANDIDATES + has_incumbent))
+    n_candidates = _upper_bound_candidates(points, starts, widths, counts, choice, closed,
+                                           incumbent, candidates)
+    offsets = _block_offsets(n_candidates, closed)
+    weights = np.empty(offsets[-1])
+    _dubins_matrix(points, candidates, n_candidates, closed, weights, offsets)
+    pick = np.zeros(n, dtype=np.int64)
+    _shortest_walk(weights, offsets, n_candidates, n_candidates, closed, pick)
+    headings = _picked_headings(candidates, pick)
+    cost = _polish(points, headings, closed, TWO_PI / max(counts.max(), 4))
+    return cost, headings
+
+
 @dataclass(frozen=True)
 class IrisParameters:
     """When IRIS stops refining: the finest resolution and the gap that is good enough."""
@@ -506,39 +599,14 @@ class _IrisState:
     def __init__(self, points, closed):
         self.points = points
         self.closed = closed
-        n = points.shape[0]
-        self.n_edges = n if closed else n - 1
-        self.capacity = _INITIAL_ROWS
-        self.rows = np.full(n, _INITIAL_ROWS, dtype=np.int64)
-        self.counts = np.ones(n, dtype=np.int64)
-        self.starts = np.zeros((n, self.capacity))
-        self.widths = np.zeros((n, self.capacity))
-        self.widths[:, 0] = TWO_PI
-        self.dirty = np.zeros((n, self.capacity), dtype=np.bool_)
-        self.dirty[:, 0] = True
-        self.offsets = _block_offsets(self.rows, closed)
-        self.edges = np.zeros(self.offsets[-1])
-        self.choice = np.zeros(n, dtype=np.int64)
+        (self.starts, self.widths, self.dirty, self.counts, self.rows, self.offsets,
+         self.edges, self.choice) = _new_state(points.shape[0], closed)
 
     def _grow(self):
         """Double the room of every full location (and the interval arrays if needed)."""
-        full = self.counts >= self.rows
-        if not full.any():
-            return
-        rows = np.where(full, 2 * self.rows, self.rows)
-        offsets = _block_offsets(rows, self.closed)
-        self.edges = _relayout(self.edges, self.offsets, self.rows, offsets, rows,
-                               self.counts, self.closed)
-        self.rows, self.offsets = rows, offsets
-        cap = int(rows.max())
-        if cap > self.capacity:
-            n = self.points.shape[0]
-            for name in ('starts', 'widths', 'dirty'):
-                old = getattr(self, name)
-                new = np.zeros((n, cap), dtype=old.dtype)
-                new[:, :self.capacity] = old
-                setattr(self, name, new)
-            self.capacity = cap
+        (self.starts, self.widths, self.dirty, self.rows, self.offsets,
+         self.edges) = _grown(self.starts, self.widths, self.dirty, self.counts, self.rows,
+                              self.offsets, self.edges, self.closed)
 
     def lower_bound_work(self):
         """Return the next lower bound's work: DIPs to recompute and the walk's steps."""
@@ -569,21 +637,59 @@ class _IrisState:
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
-        n = self.points.shape[0]
-        extra = _FIXED_CANDIDATES + (incumbent is not None)
-        candidates = np.zeros((n, 2 * int(self.counts.max()) + extra))
-        n_candidates = _upper_bound_candidates(
-            self.points, self.starts, self.widths, self.counts, self.choice, self.closed,
-            _NO_HEADINGS if incumbent is None else incumbent, candidates)
-        offsets = _block_offsets(n_candidates, self.closed)
-        weights = np.empty(offsets[-1])
-        _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights, offsets)
-        choice = np.zeros(n, dtype=np.int64)
-        _shortest_walk(weights, offsets, n_candidates, n_candidates, self.closed, choice)
-        headings = _picked_headings(candidates, choice)
-        step = TWO_PI / max(int(self.counts.max()), 4)
-        cost = _polish(self.points, headings, self.closed, step)
-        return cost, headings
+        return _upper_bound(self.points, self.starts, self.widths, self.counts, self.choice,
+                            self.closed, _NO_HEADINGS if incumbent is None else incumbent)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def relative_gap(cost: float, lower: float) -> float:
+    """Return (cost - lower) / cost, at least 0 (0 for a zero-length tour)."""
+    if cost <= 0.0:
+        return 0.0
+    gap = (cost - lower) / cost
+    return gap if gap > 0.0 else 0.0
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def iris_kernel(points, closed, k_max, gap_tolerance, incumbent):
+    """
+    IRIS without a clock (unit radius): refine until the gap or ``k_max``, all in numba.
+
+    The loop of :func:`solve_dtp` without its time checks, on the same kernels;
+    ``incumbent`` holds the headings of a known tour or is empty.  Returns (cost,
+    lower bound, headings, intervals, max intervals, resolution, iterations, and
+    whether it stopped on the gap).
+    """
+    n = points.shape[0]
+    starts, widths, dirty, counts, rows, offsets, edges, choice = _new_state(n, closed)
+    best = incumbent.copy()
+    best_cost = _tour_length(points, best, closed) if best.shape[0] == n else np.inf
+    lower = 0.0
+    iterations = 0
+    resolution = min(4, k_max)
+    on_gap = False
+    while True:
+        while True:
+            _update_edges(edges, offsets, rows, points, starts, widths, counts, dirty, closed)
+            lower = max(lower, _shortest_walk(edges, offsets, rows, counts, closed, choice))
+            iterations += 1
+            starts, widths, dirty, rows, offsets, edges = _grown(
+                starts, widths, dirty, counts, rows, offsets, edges, closed)
+            if _split_selected(starts, widths, counts, dirty, choice, TWO_PI / resolution,
+                               closed) == 0:
+                break
+        cost, headings = _upper_bound(points, starts, widths, counts, choice, closed, best)
+        if cost < best_cost:
+            best_cost = cost
+            best = headings
+        if relative_gap(best_cost, lower) <= gap_tolerance:
+            on_gap = True
+            break
+        if resolution >= k_max:
+            break
+        resolution = min(2 * resolution, k_max)
+    return (best_cost, lower, best, counts.sum(), counts.max(), resolution, iterations,
+            on_gap)
 
 
 def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = True,
@@ -603,7 +709,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         0.0 refines until ``k_max``.
     :param time_limit: wall-clock budget in seconds, or None.
     :param should_stop: polled after every lower-bound iteration; True stops as on
-        the time limit.
+        the time limit.  Without it and without ``time_limit`` the run is one numba
+        call (:func:`iris_kernel`), with the same result.
     :param initial_headings: headings (rad, sequence order) of a known tour: the
         result is never longer than it.
     :return: the best feasible headings found, with a lower bound.
@@ -621,7 +728,6 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         return _solution(seq, np.zeros(1), 0.0, 0.0, closed, r, 1, 1, 1, 0, t0,
                          StopReason.EXACT)
     unit = np.ascontiguousarray(pts[seq] / r)
-    state = _IrisState(unit, closed)
     lower = 0.0
     best_cost = np.inf
     best_headings = None
@@ -631,6 +737,14 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
             raise ValueError(f'initial_headings must hold {n} finite headings; got shape '
                              f'{best_headings.shape}')
         best_cost = _tour_length(unit, best_headings, closed)
+    if time_limit is None and should_stop is None:
+        incumbent = _NO_HEADINGS if best_headings is None else best_headings
+        cost, lower, headings, intervals, max_intervals, resolution, iterations, on_gap = \
+            iris_kernel(unit, closed, int(k_max), float(gap_tolerance), incumbent)
+        return _solution(seq, headings, cost * r, min(lower, cost) * r, closed, r, intervals,
+                         max_intervals, resolution, iterations, t0,
+                         StopReason.GAP if on_gap else StopReason.K_MAX)
+    state = _IrisState(unit, closed)
     iterations = 0
     seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
     # The rate grows with the intervals (cache misses): the last growth is assumed again.
@@ -692,13 +806,6 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     return _solution(seq, best_headings, best_cost * r, min(lower, best_cost) * r, closed, r,
                      int(state.counts.sum()), int(state.counts.max()), resolution, iterations,
                      t0, stop_reason)
-
-
-def relative_gap(cost: float, lower: float) -> float:
-    """Return (cost - lower) / cost, at least 0 (0 for a zero-length tour)."""
-    if cost <= 0.0:
-        return 0.0
-    return max(0.0, (cost - lower) / cost)
 
 
 def _solution(seq, headings, cost, lower, closed, r, intervals, max_intervals, resolution,

@@ -374,6 +374,20 @@ def dubins_length_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def chord_length(ux, uy, d, s1, c1, theta1, s2, c2, theta2):
+    """
+    Unit-radius length from heading ``theta1`` to ``theta2`` across a chord.
+
+    (ux, uy, d) is the chord's :func:`chord_frame` (d in turning radii) and s, c the
+    headings' sines and cosines: for callers that keep them per leg and per heading,
+    a length costs no square root, sine or cosine.
+    """
+    sa, ca = to_chord(s1, c1, ux, uy)
+    sb, cb = to_chord(s2, c2, ux, uy)
+    return shortest_length(sa, ca, sb, cb, _mod2pi(theta2 - theta1), d)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def dubins_word_kernel(x1, y1, theta1, x2, y2, theta2, turning_radius):
     """Return (length, word, t, p, q) of the shortest maneuver; segment lengths in metres."""
     sa, ca, sb, cb, m, d = _relative(x1, y1, theta1, x2, y2, theta2, turning_radius)
