@@ -134,7 +134,12 @@ def test_bad_sequences_raise():
 
 
 def test_wiris_cache_is_bounded():
-    """Beyond max_cached windows the oldest are dropped; estimates do not change."""
+    """
+    The table holds max_cached slots rounded up to a power of two; estimates do not change.
+
+    Twelve targets have 36 windows in three tours, far more than the 8 slots of
+    max_cached = 5, so entries are evicted and solved again.
+    """
     points = random_instance(12, 1.0, seed=3)
     small = WindowedIris(points, k_max=8, max_cached=5)
     full = WindowedIris(points, k_max=8)
@@ -142,6 +147,37 @@ def test_wiris_cache_is_bounded():
     for _ in range(3):
         seq = rng.permutation(12)
         assert small.tour_estimate(seq) == full.tour_estimate(seq)
-        assert small.cached_windows <= 5
+        assert small.cached_windows <= 8
     with pytest.raises(ValueError):
         WindowedIris(points, max_cached=0)
+
+
+@pytest.mark.parametrize('n, window_size, density', [(2, 3, 1.0), (9, 3, 0.3), (12, 4, 5.0)])
+def test_numba_window_costs_are_open_iris_of_each_window(n, window_size, density):
+    """
+    Each window's cost and bound are the timed open IRIS of it; the tour's are their sums / w.
+
+    The window is solved in its canonical orientation (shared with its reverse); eq. 9
+    and eq. 10 at a turning radius other than 1.
+    """
+    radius = 2.5
+    points = random_instance(n, density, seed=n) * radius
+    sequence = np.random.default_rng(n).permutation(n)
+    wiris = WindowedIris(points, turning_radius=radius, window_size=window_size, k_max=16)
+    costs, bounds = [], []
+    for window in windows(sequence, window_size):
+        reference = solve_dtp(points[list(window_key(window))], np.arange(window_size + 1),
+                              turning_radius=radius, closed=False, k_max=16,
+                              gap_tolerance=0.0, time_limit=1e6)
+        cost, bound = wiris.window_cost(window)
+        assert cost == pytest.approx(reference.cost, rel=1e-12)
+        assert bound == pytest.approx(reference.lower_bound, rel=1e-12)
+        costs.append(cost)
+        bounds.append(bound)
+    assert wiris.tour_estimate(sequence) == pytest.approx(sum(costs) / window_size, rel=1e-12)
+    assert wiris.tour_lower_bound(sequence) == pytest.approx(sum(bounds) / window_size,
+                                                             rel=1e-12)
+    with pytest.raises(ValueError, match='window must hold'):
+        wiris.window_cost([0] * window_size)
+    with pytest.raises(ValueError, match='window must hold'):
+        wiris.window_cost([n] * (window_size + 1))

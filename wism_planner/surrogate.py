@@ -47,8 +47,9 @@ import numpy as np
 
 from .dtp import leg_heading_cost
 from .dubins import check_turning_radius
-from .validation import check_integer, check_points, check_sequence
-from .windows import canonical_window
+from .validation import check_points, check_sequence
+from .windows import (canonical_key, check_key_range, lookup, new_table,
+                      window_key_kernel)
 
 FEATURE_SETS = ('paper', 'canonical', 'invariant')
 TARGETS = ('cost', 'residual')
@@ -64,8 +65,6 @@ _SQUASH = 2.0
 # n = 100, d = 1 unchanged (0.499); capping every window with a leg under 1 whose
 # prediction exceeds its polyline by 1 gave 0.514 there (clusters at 0.01: -6 %).
 _SMALL_WINDOW = 0.1
-# Fibonacci hashing constant (2^64 / golden ratio) for the window-cost table.
-_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
 
 
 class ModelFileError(ValueError):
@@ -212,57 +211,6 @@ def _predict_window(pts, idx, model, work):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _window_key(sequence, start, idx):
-    """Fill ``idx`` with the window at ``start`` in canonical orientation; return its key."""
-    m = idx.shape[0]
-    n = sequence.shape[0]
-    at = start
-    for j in range(m):
-        idx[j] = sequence[at]
-        at += 1
-        if at == n:
-            at = 0
-    return _canonical_key(idx, n)
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def _canonical_key(idx, n):
-    """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
-    m = idx.shape[0]
-    canonical_window(idx)
-    key = 0
-    for j in range(m):
-        key = key * n + idx[j]
-    return key
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def _lookup(keys, values, stats, key):
-    """
-    Return the bucket's first slot and whether ``key`` is cached, moved to that slot.
-
-    Buckets hold two slots, the most recently used first; on a miss the first entry
-    moves to the second slot (evicting it) and the caller fills the first.
-    """
-    first = np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> np.uint64(stats[2])) * 2
-    if keys[first] == key:
-        stats[0] += 1
-        return first, True
-    second = first + 1
-    hit = keys[second] == key
-    cost = values[second]
-    keys[second] = keys[first]
-    values[second] = values[first]
-    if hit:
-        stats[0] += 1
-        keys[first] = key
-        values[first] = cost
-    else:
-        stats[1] += 1
-    return first, hit
-
-
-@nb.njit(cache=True, nogil=True, error_model='numpy')
 def window_cost(pts, sequence, start, model, cache, work):
     """
     Return the cached cost (unit radius) of the window of ``sequence`` at ``start``.
@@ -271,8 +219,8 @@ def window_cost(pts, sequence, start, model, cache, work):
     (``kernel_arguments()``), so EA kernels can call this directly.
     """
     keys, values, stats = cache
-    key = _window_key(sequence, start, work[0])
-    slot, hit = _lookup(keys, values, stats, key)
+    key = window_key_kernel(sequence, start, work[0])
+    slot, hit = lookup(keys, values, stats, key)
     if not hit:
         keys[slot] = key
         values[slot] = _predict_window(pts, work[0], model, work)
@@ -287,8 +235,8 @@ def sequence_estimate(pts, sequence, model, cache, work):
     total = 0.0
     for i in range(sequence.shape[0]):
         # The hit path passes arrays only: calls with the model tuple are costly.
-        key = _window_key(sequence, i, idx)
-        slot, hit = _lookup(keys, values, stats, key)
+        key = window_key_kernel(sequence, i, idx)
+        slot, hit = lookup(keys, values, stats, key)
         if not hit:
             keys[slot] = key
             values[slot] = _predict_window(pts, idx, model, work)
@@ -321,8 +269,8 @@ def inversion_estimate(pts, parent, estimate, i, j, child, model, cache, work):
         for start in range(low, high + 1):
             for side in range(2):
                 # Arrays only on the hit path, as in sequence_estimate.
-                key = _window_key(child if side == 0 else parent, start % n, idx)
-                slot, hit = _lookup(keys, values, stats, key)
+                key = window_key_kernel(child if side == 0 else parent, start % n, idx)
+                slot, hit = lookup(keys, values, stats, key)
                 if not hit:
                     keys[slot] = key
                     values[slot] = _predict_window(pts, idx, model, work)
@@ -346,8 +294,8 @@ def chain_cost(pts, chain, length, n, model, cache, work):
     for start in range(length - m + 1):
         for j in range(m):
             idx[j] = chain[start + j]
-        key = _canonical_key(idx, n)
-        slot, hit = _lookup(keys, values, stats, key)
+        key = canonical_key(idx, n)
+        slot, hit = lookup(keys, values, stats, key)
         if not hit:
             keys[slot] = key
             values[slot] = _predict_window(pts, idx, model, work)
@@ -561,19 +509,10 @@ class TourEstimator:
         self.model = load_model() if model is None else model
         if not isinstance(self.model, SurrogateModel):
             raise TypeError(f'model must be a SurrogateModel or None; got {type(model)}')
-        n = len(pts)
-        if (self.model.window_size + 1) * math.log2(n) >= 62:
-            raise ValueError(f'{n} locations are too many for windows of '
-                             f'{self.model.window_size + 1} as cache keys')
-        check_integer(cache_size, 'cache_size')
-        # Buckets of two slots; the hash picks one of 2^bits buckets.
-        bits = max(1, int(math.ceil(math.log2(int(cache_size)))) - 1)
+        check_key_range(len(pts), self.model.window_size)
         self.points = pts
         self._unit_points = np.ascontiguousarray(pts / self.turning_radius)
-        self._keys = np.full(2 << bits, -1, dtype=np.int64)
-        self._values = np.zeros(2 << bits)
-        # hits, misses, hash shift
-        self._stats = np.array([0, 0, 64 - bits], dtype=np.int64)
+        self._keys, self._values, self._stats = new_table(cache_size)
         self._work = self.model.new_work()
 
     @property

@@ -14,21 +14,29 @@
 
 
 """
-Windowed tour costs (section V-A of the paper).
+Windowed tour costs (section V-A of the paper) and the window-cost table.
 
 A window of size w is w + 1 consecutive locations of a cyclic sequence; there are n of
 them, one starting at every position.  With the open-DTP cost C̄ of each window,
 C̃_w(Σ) = (1/w) Σ_i C̄(Σ_{w,i}) (eq. 9) estimates the closed DTP cost, and is a lower
 bound on it when each C̄ is (eq. 10).  ``WindowedIris`` evaluates it with open IRIS
-(the paper's WIRIS evaluator) and caches every window's cost.
+(the paper's WIRIS evaluator), all in numba: windows are keyed by their location
+indices in canonical orientation and their costs kept in a fixed-size table, the one
+the surrogate (``surrogate.TourEstimator``) caches its predictions in.
 """
+
+import math
 
 import numba as nb
 import numpy as np
 
-from .dtp import solve_dtp
+from .dtp import iris_kernel, IrisParameters
 from .dubins import check_turning_radius
 from .validation import check_integer, check_points, check_sequence
+
+# Fibonacci hashing constant (2^64 / golden ratio) for the window-cost table.
+_HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
+_NO_HEADINGS = np.zeros(0)
 
 
 def windows(sequence, window_size: int = 3) -> np.ndarray:
@@ -77,13 +85,133 @@ def window_key(window) -> tuple:
     return tuple(int(i) for i in idx)
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def canonical_key(idx, n):
+    """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
+    m = idx.shape[0]
+    canonical_window(idx)
+    key = 0
+    for j in range(m):
+        key = key * n + idx[j]
+    return key
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def window_key_kernel(sequence, start, idx):
+    """Fill ``idx`` with the window at ``start`` in canonical orientation; return its key."""
+    m = idx.shape[0]
+    n = sequence.shape[0]
+    at = start
+    for j in range(m):
+        idx[j] = sequence[at]
+        at += 1
+        if at == n:
+            at = 0
+    return canonical_key(idx, n)
+
+
+def check_key_range(n: int, window_size: int) -> None:
+    """Raise ValueError unless windows of ``window_size`` + 1 of ``n`` targets fit a key."""
+    if (window_size + 1) * math.log2(max(n, 2)) >= 62:
+        raise ValueError(f'{n} locations are too many for windows of {window_size + 1} '
+                         'as cache keys')
+
+
+def new_table(cache_size: int, dtype=np.float64, name: str = 'cache_size') -> tuple:
+    """
+    Return an empty window-cost table (keys, values, stats) of about ``cache_size`` slots.
+
+    Slots come in pairs chosen by a hash of the key (the slot count is rounded up to
+    a power of two, at least 4); a new window evicts the less recently used entry of
+    its pair.  ``stats`` holds hits, misses and the hash shift.
+
+    :raises ValueError: naming ``name`` unless ``cache_size`` is an integer >= 1.
+    """
+    check_integer(cache_size, name)
+    if cache_size < 1:
+        raise ValueError(f'{name} must be at least 1; got {cache_size}')
+    # Buckets of two slots; the hash picks one of 2^bits buckets.
+    bits = max(1, int(math.ceil(math.log2(int(cache_size)))) - 1)
+    return (np.full(2 << bits, -1, dtype=np.int64), np.zeros(2 << bits, dtype=dtype),
+            np.array([0, 0, 64 - bits], dtype=np.int64))
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def lookup(keys, values, stats, key):
+    """
+    Return the bucket's first slot and whether ``key`` is cached, moved to that slot.
+
+    Buckets hold two slots, the most recently used first; on a miss the first entry
+    moves to the second slot (evicting it) and the caller fills the first.
+    """
+    first = np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> np.uint64(stats[2])) * 2
+    if keys[first] == key:
+        stats[0] += 1
+        return first, True
+    second = first + 1
+    hit = keys[second] == key
+    cost = values[second]
+    keys[second] = keys[first]
+    values[second] = values[first]
+    if hit:
+        stats[0] += 1
+        keys[first] = key
+        values[first] = cost
+    else:
+        stats[1] += 1
+    return first, hit
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _open_iris(window, k_max, gap_tolerance):
+    """Open-DTP cost + 1j * its lower bound of ``window`` (unit radius), by IRIS."""
+    cost, lower = iris_kernel(window, False, k_max, gap_tolerance, _NO_HEADINGS)[:2]
+    return complex(cost, min(lower, cost))
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def open_costs(windows_xy, k_max, gap_tolerance, out):
+    """Fill ``out`` with cost + 1j * lower bound of each (m, 2) window (unit radius)."""
+    for b in range(windows_xy.shape[0]):
+        out[b] = _open_iris(np.ascontiguousarray(windows_xy[b]), k_max, gap_tolerance)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _cached_window(pts, idx, key, table, window, k_max, gap_tolerance):
+    """Cost + 1j * lower bound of the canonical window ``idx``, from the table or solved."""
+    keys, values, stats = table
+    slot, hit = lookup(keys, values, stats, key)
+    if not hit:
+        for j in range(idx.shape[0]):
+            window[j, 0] = pts[idx[j], 0]
+            window[j, 1] = pts[idx[j], 1]
+        keys[slot] = key
+        values[slot] = _open_iris(window, k_max, gap_tolerance)
+    return values[slot]
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _iris_estimate(pts, sequence, table, idx, window, k_max, gap_tolerance):
+    """Σ_i (C̄ + 1j * lower bound) of the windows of ``sequence``, / w (eq. 9, eq. 10)."""
+    total = 0j
+    for i in range(sequence.shape[0]):
+        key = window_key_kernel(sequence, i, idx)
+        total += _cached_window(pts, idx, key, table, window, k_max, gap_tolerance)
+    return total / (idx.shape[0] - 1)
+
+
 class WindowedIris:
     """
     The windowed cost C̃_w of sequences over one target set, by open IRIS per window.
 
-    Window costs and their lower bounds are cached by location indices (a window and
-    its reverse share an entry), so re-evaluating similar sequences is cheap; beyond
-    ``max_cached`` entries the oldest ones are dropped.
+    :param points: (n, 2) target positions in metres, n >= 2.
+    :param turning_radius: minimum turning radius ρ in metres.
+    :param window_size: w, locations per window minus one.
+    :param k_max: IRIS's finest heading resolution per window.
+    :param gap_tolerance: IRIS's gap per window (0: refine to ``k_max``).
+    :param max_cached: slots of the window table (see :func:`new_table`): each window's
+        cost and lower bound are kept, a window and its reverse sharing an entry, so
+        re-evaluating similar sequences is cheap.
     """
 
     def __init__(self, points, turning_radius: float = 1.0, window_size: int = 3,
@@ -94,39 +222,42 @@ class WindowedIris:
         self.turning_radius = check_turning_radius(turning_radius)
         self.window_size = int(window_size)
         windows([0, 1], self.window_size)  # validates the window size
-        self.k_max = k_max
-        self.gap_tolerance = gap_tolerance
-        self.max_cached = check_integer(max_cached, 'max_cached')
-        self._cache = {}
+        check_key_range(len(self.points), self.window_size)
+        iris = IrisParameters(k_max=k_max, gap_tolerance=gap_tolerance)
+        self.k_max, self.gap_tolerance = int(iris.k_max), float(iris.gap_tolerance)
+        self._unit_points = np.ascontiguousarray(self.points / self.turning_radius)
+        self._table = new_table(max_cached, np.complex128, 'max_cached')
+        self._idx = np.zeros(self.window_size + 1, dtype=np.int64)
+        self._window = np.zeros((self.window_size + 1, 2))
 
     def window_cost(self, window) -> tuple:
         """Return (open-DTP cost, its lower bound) of one window, in metres."""
-        key = window_key(window)
-        hit = self._cache.get(key)
-        if hit is None:
-            solution = solve_dtp(self.points[list(key)], np.arange(len(key)),
-                                 turning_radius=self.turning_radius, closed=False,
-                                 k_max=self.k_max, gap_tolerance=self.gap_tolerance)
-            hit = (solution.cost, solution.lower_bound)
-            if len(self._cache) >= self.max_cached:
-                # Dicts keep insertion order: drop the oldest entry.
-                del self._cache[next(iter(self._cache))]
-            self._cache[key] = hit
-        return hit
+        idx = np.asarray(window)
+        n = len(self.points)
+        if idx.shape != (self.window_size + 1,) or idx.dtype.kind not in 'iu' or \
+                np.any(idx < 0) or np.any(idx >= n):
+            raise ValueError(f'window must hold {self.window_size + 1} indices below {n}; '
+                             f'got {window!r}')
+        idx = idx.astype(np.int64)
+        key = canonical_key(idx, len(self.points))
+        value = _cached_window(self._unit_points, idx, key, self._table, self._window,
+                               self.k_max, self.gap_tolerance) * self.turning_radius
+        return float(value.real), float(value.imag)
+
+    def _estimate(self, sequence) -> complex:
+        seq = check_sequence(sequence, len(self.points))
+        return _iris_estimate(self._unit_points, seq, self._table, self._idx, self._window,
+                              self.k_max, self.gap_tolerance) * self.turning_radius
 
     def tour_estimate(self, sequence) -> float:
         """Return C̃_w(sequence) (eq. 9) with open-IRIS window costs, in metres."""
-        seq = check_sequence(sequence, len(self.points))
-        return sum(self.window_cost(w)[0] for w in windows(seq, self.window_size)) \
-            / self.window_size
+        return float(self._estimate(sequence).real)
 
     def tour_lower_bound(self, sequence) -> float:
         """Return (1/w) Σ of the windows' open-DTP lower bounds: <= the closed DTP (eq. 10)."""
-        seq = check_sequence(sequence, len(self.points))
-        return sum(self.window_cost(w)[1] for w in windows(seq, self.window_size)) \
-            / self.window_size
+        return float(self._estimate(sequence).imag)
 
     @property
     def cached_windows(self) -> int:
-        """How many distinct windows have been solved."""
-        return len(self._cache)
+        """How many distinct windows are in the table."""
+        return int(np.count_nonzero(self._table[0] >= 0))
