@@ -21,6 +21,7 @@ import pytest
 
 from support import dense_optimum, import_ray
 from wism_planner.cli import train_main
+from wism_planner.dtp import solve_dtp
 from wism_planner.surrogate import load_model, TourEstimator
 from wism_planner.training import (ChunkFailure, generate_dataset, label_windows,
                                    load_dataset, sample_windows)
@@ -47,6 +48,21 @@ def test_labels_bracket_the_dense_optimum_of_each_window():
         assert lb <= reference + 1e-9
         # (c - lb) / c <= 1 % and lb <= optimum <= reference.
         assert c <= reference / (1 - 1e-2) + 1e-9 and c >= lb
+
+
+def test_batch_labels_are_the_timed_iris_of_each_window():
+    """The numba batch gives each window the timed solve_dtp's cost and bound."""
+    windows_xy = sample_windows(np.random.default_rng(2), 6, 'log-scale', window_size=3)
+    cost, lower_bound = label_windows(windows_xy, k_max=256, gap_tolerance=1e-3)
+    for w, c, lb in zip(windows_xy, cost, lower_bound):
+        reference = solve_dtp(w, np.arange(4), closed=False, k_max=256, gap_tolerance=1e-3,
+                              time_limit=1e6)
+        assert c == pytest.approx(reference.cost, rel=1e-12)
+        assert lb == pytest.approx(reference.lower_bound, rel=1e-12)
+    with pytest.raises(ValueError, match='windows_xy'):
+        label_windows(np.zeros((3, 4)))
+    with pytest.raises(ValueError, match='k_max'):
+        label_windows(windows_xy, k_max=0)
 
 
 def test_generation_is_chunked_reproducible_and_resumes(tmp_path):

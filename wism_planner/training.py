@@ -35,10 +35,11 @@ import time
 import numpy as np
 
 from .cluster import check_ray_address, import_ray, run_tasks
-from .dtp import IrisParameters, solve_dtp
+from .dtp import IrisParameters
 from .progress import ProgressBar
 from .surrogate import FEATURE_SETS, SurrogateModel, TARGETS, window_features
-from .validation import check_integer
+from .validation import check_integer, check_points
+from .windows import open_costs
 
 #: Window point distributions: 'normal' is the paper's (coordinates i.i.d. N(0, 1));
 #: 'log-scale' draws each window's standard deviation log-uniformly in [0.1, 10], so
@@ -68,16 +69,15 @@ def label_windows(windows_xy, k_max: int = LABEL_IRIS.k_max,
                   gap_tolerance: float = LABEL_IRIS.gap_tolerance
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Return (open-DTP cost, lower bound) of each window (unit turning radius), by IRIS."""
-    windows_xy = np.asarray(windows_xy, dtype=np.float64)
-    order = np.arange(windows_xy.shape[1])
-    cost = np.empty(len(windows_xy))
-    lower_bound = np.empty(len(windows_xy))
-    for i, window in enumerate(windows_xy):
-        solution = solve_dtp(window, order, turning_radius=1.0, closed=False, k_max=k_max,
-                             gap_tolerance=gap_tolerance)
-        cost[i] = solution.cost
-        lower_bound[i] = solution.lower_bound
-    return cost, lower_bound
+    windows_xy = np.ascontiguousarray(windows_xy, dtype=np.float64)
+    if windows_xy.ndim != 3 or windows_xy.shape[2] != 2:
+        raise ValueError(f'windows_xy must be a (count, m, 2) array; got shape '
+                         f'{windows_xy.shape}')
+    check_points(windows_xy.reshape(-1, 2))
+    iris = IrisParameters(k_max=k_max, gap_tolerance=gap_tolerance)
+    out = np.empty(len(windows_xy), dtype=np.complex128)
+    open_costs(windows_xy, int(iris.k_max), float(iris.gap_tolerance), out)
+    return out.real.copy(), out.imag.copy()
 
 
 def _chunk_path(folder, index):
@@ -165,7 +165,7 @@ def generate_dataset(folder, samples: int, *, seed: int = 0, distribution: str =
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / _META_FILE
-    meta = {'turning_radius': 1.0, 'label_solver': 'open IRIS (wism_planner.dtp.solve_dtp)',
+    meta = {'turning_radius': 1.0, 'label_solver': 'open IRIS (wism_planner.windows.open_costs)',
             **settings, 'generation_seconds': 0.0}
     if meta_path.exists():
         old = json.loads(meta_path.read_text(encoding='utf-8'))
