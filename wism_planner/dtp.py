@@ -637,8 +637,24 @@ class _IrisState:
 
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
-        return _upper_bound(self.points, self.starts, self.widths, self.counts, self.choice,
-                            self.closed, _NO_HEADINGS if incumbent is None else incumbent)
+        # _upper_bound's steps, called one by one: as one kernel, the upper bound's call
+        # tree would be compiled a second time for the timed path (cold start +6 s).
+        n = self.points.shape[0]
+        incumbent = _NO_HEADINGS if incumbent is None else incumbent
+        candidates = np.zeros((n, 2 * int(self.counts.max()) + _FIXED_CANDIDATES
+                               + (incumbent.shape[0] == n)))
+        n_candidates = _upper_bound_candidates(self.points, self.starts, self.widths,
+                                               self.counts, self.choice, self.closed,
+                                               incumbent, candidates)
+        offsets = _block_offsets(n_candidates, self.closed)
+        weights = np.empty(offsets[-1])
+        _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights, offsets)
+        pick = np.zeros(n, dtype=np.int64)
+        _shortest_walk(weights, offsets, n_candidates, n_candidates, self.closed, pick)
+        headings = _picked_headings(candidates, pick)
+        cost = _polish(self.points, headings, self.closed,
+                       TWO_PI / max(int(self.counts.max()), 4))
+        return cost, headings
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
