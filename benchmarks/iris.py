@@ -40,7 +40,8 @@ def main():
                         help='per solve, seconds (a safety net; reported if hit)')
     args = parser.parse_args()
 
-    solve_dtp(random_instance(6, 1.0, 0), np.arange(6))  # compile or load the kernels
+    # Compile or load the kernels of the timed runs measured below.
+    solve_dtp(random_instance(6, 1.0, 0), np.arange(6), time_limit=args.time_limit)
     print(f'{"n":>4} {"d":>5} {"inst":>4} | {"t(gap<=1%) s":>12} | {"cost":>10} {"lower":>10} '
           f'{"gap %":>7} {"time s":>7} {"max k":>5} {"stop":>10}')
     for n in args.n:
