@@ -175,8 +175,8 @@ def _grown(starts, widths, dirty, counts, rows, offsets, edges, closed):
     new_offsets = _block_offsets(new_rows, closed)
     edges = _relayout(edges, offsets, rows, new_offsets, new_rows, counts, closed)
     room = starts.shape[1]
-    if new_rows.max() > room:
-        cap = new_rows.max()
+    cap = new_rows.max()
+    if cap > room:
         new_starts = np.zeros((n, cap))
         new_widths = np.zeros((n, cap))
         new_dirty = np.zeros((n, cap), dtype=np.bool_)
@@ -744,15 +744,12 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         return _solution(seq, np.zeros(1), 0.0, 0.0, closed, r, 1, 1, 1, 0, t0,
                          StopReason.EXACT)
     unit = np.ascontiguousarray(pts[seq] / r)
-    lower = 0.0
-    best_cost = np.inf
     best_headings = None
     if initial_headings is not None:
         best_headings = np.mod(np.asarray(initial_headings, dtype=np.float64), TWO_PI)
         if best_headings.shape != (n,) or not np.all(np.isfinite(best_headings)):
             raise ValueError(f'initial_headings must hold {n} finite headings; got shape '
                              f'{best_headings.shape}')
-        best_cost = _tour_length(unit, best_headings, closed)
     if time_limit is None and should_stop is None:
         incumbent = _NO_HEADINGS if best_headings is None else best_headings
         cost, lower, headings, intervals, max_intervals, resolution, iterations, on_gap = \
@@ -760,6 +757,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         return _solution(seq, headings, cost * r, min(lower, cost) * r, closed, r, intervals,
                          max_intervals, resolution, iterations, t0,
                          StopReason.GAP if on_gap else StopReason.K_MAX)
+    lower = 0.0
+    best_cost = np.inf if best_headings is None else _tour_length(unit, best_headings, closed)
     state = _IrisState(unit, closed)
     iterations = 0
     seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
