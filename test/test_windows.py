@@ -20,7 +20,7 @@ from support import dense_optimum
 from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.instances import random_instance
-from wism_planner.windows import window_key, WindowedIris, windows
+from wism_planner.windows import canonical_key, canonical_window, WindowedIris, windows
 
 
 def windowed_leg_sum(points, sequence, headings, turning_radius=1.0, window_size=3):
@@ -69,8 +69,11 @@ def test_fewer_targets_than_a_window_wrap_and_still_give_the_tour(n):
 
 def test_window_key_is_reversal_symmetric():
     """A window and its reverse share a key; other windows do not."""
-    assert window_key((3, 1, 4, 2)) == window_key((2, 4, 1, 3))
-    assert window_key((3, 1, 4, 2)) != window_key((3, 4, 1, 2))
+    def key(window):
+        return canonical_key(np.array(window, dtype=np.int64), 5)
+
+    assert key((3, 1, 4, 2)) == key((2, 4, 1, 3))
+    assert key((3, 1, 4, 2)) != key((3, 4, 1, 2))
 
 
 @pytest.mark.parametrize('window_size', [2, 3, 5])
@@ -166,7 +169,9 @@ def test_numba_window_costs_are_open_iris_of_each_window(n, window_size, density
     wiris = WindowedIris(points, turning_radius=radius, window_size=window_size, k_max=16)
     costs, bounds = [], []
     for window in windows(sequence, window_size):
-        reference = solve_dtp(points[list(window_key(window))], np.arange(window_size + 1),
+        canonical = window.copy()
+        canonical_window(canonical)
+        reference = solve_dtp(points[canonical], np.arange(window_size + 1),
                               turning_radius=radius, closed=False, k_max=16,
                               gap_tolerance=0.0, time_limit=1e6)
         cost, bound = wiris.window_cost(window)

@@ -78,13 +78,6 @@ def canonical_window(idx):
             break
 
 
-def window_key(window) -> tuple:
-    """Return the cache key of a window: the same for the window and its reverse."""
-    idx = np.array(window, dtype=np.int64)
-    canonical_window(idx)
-    return tuple(int(i) for i in idx)
-
-
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def canonical_key(idx, n):
     """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
@@ -239,7 +232,7 @@ class WindowedIris:
             raise ValueError(f'window must hold {self.window_size + 1} indices below {n}; '
                              f'got {window!r}')
         idx = idx.astype(np.int64)
-        key = canonical_key(idx, len(self.points))
+        key = canonical_key(idx, n)
         value = _cached_window(self._unit_points, idx, key, self._table, self._window,
                                self.k_max, self.gap_tolerance) * self.turning_radius
         return float(value.real), float(value.imag)
