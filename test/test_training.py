@@ -61,6 +61,12 @@ def test_batch_labels_are_the_timed_iris_of_each_window():
         assert lb == pytest.approx(reference.lower_bound, rel=1e-12)
     with pytest.raises(ValueError, match='windows_xy'):
         label_windows(np.zeros((3, 4)))
+    bad = windows_xy.copy()
+    bad[2, 1, 0] = np.nan
+    with pytest.raises(ValueError, match='windows_xy must be finite'):
+        label_windows(bad)
+    empty_cost, empty_bound = label_windows(np.zeros((0, 4, 2)))
+    assert empty_cost.shape == empty_bound.shape == (0,)
     with pytest.raises(ValueError, match='k_max'):
         label_windows(windows_xy, k_max=0)
 

@@ -73,7 +73,8 @@ def label_windows(windows_xy, k_max: int = LABEL_IRIS.k_max,
     if windows_xy.ndim != 3 or windows_xy.shape[2] != 2:
         raise ValueError(f'windows_xy must be a (count, m, 2) array; got shape '
                          f'{windows_xy.shape}')
-    check_points(windows_xy.reshape(-1, 2))
+    if windows_xy.size:
+        check_points(windows_xy.reshape(-1, 2), 'windows_xy')
     iris = IrisParameters(k_max=k_max, gap_tolerance=gap_tolerance)
     out = np.empty(len(windows_xy), dtype=np.complex128)
     open_costs(windows_xy, int(iris.k_max), float(iris.gap_tolerance), out)

@@ -171,22 +171,22 @@ def check_nonnegative_number(value, name: str) -> float:
     return Interval(float, 0.0).check(value, name)
 
 
-def check_points(points) -> np.ndarray:
-    """Return ``points`` as an (n, 2) float64 array; ValueError if empty or not finite."""
+def check_points(points, name: str = 'points') -> np.ndarray:
+    """Return ``points`` as an (n, 2) float64 array; ValueError naming ``name`` if not valid."""
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f'points must be an (n, 2) array of x, y; got shape {pts.shape}')
+        raise ValueError(f'{name} must be an (n, 2) array of x, y; got shape {pts.shape}')
     if pts.shape[0] == 0:
-        raise ValueError('points is empty: at least one location is needed')
+        raise ValueError(f'{name} is empty: at least one location is needed')
     finite = np.all(np.isfinite(pts), axis=1)
     if not np.all(finite):
         bad = int(np.flatnonzero(~finite)[0])
-        raise ValueError(f'points must be finite; point {bad} is {pts[bad].tolist()}')
+        raise ValueError(f'{name} must be finite; point {bad} is {pts[bad].tolist()}')
     huge = np.any(np.abs(pts) >= MAX_COORDINATE, axis=1)
     if np.any(huge):
         # Squared distances of such coordinates overflow to inf.
         bad = int(np.flatnonzero(huge)[0])
-        raise ValueError(f'points must lie within {MAX_COORDINATE:g} m of the origin; point '
+        raise ValueError(f'{name} must lie within {MAX_COORDINATE:g} m of the origin; point '
                          f'{bad} is {pts[bad].tolist()}')
     return pts
 
