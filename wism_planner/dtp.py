@@ -638,7 +638,8 @@ class _IrisState:
     def upper_bound(self, incumbent):
         """Best feasible headings over interval bounds and midpoints and lower-bound headings."""
         # _upper_bound's steps, called one by one: as one kernel, the upper bound's call
-        # tree would be compiled a second time for the timed path (cold start +6 s).
+        # tree is compiled a second time for the timed path (a timed solve_dtp's cold
+        # compile 14.8 -> 17.3 s).
         n = self.points.shape[0]
         incumbent = _NO_HEADINGS if incumbent is None else incumbent
         candidates = np.zeros((n, 2 * int(self.counts.max()) + _FIXED_CANDIDATES
