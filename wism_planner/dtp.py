@@ -503,7 +503,10 @@ def _upper_bound_candidates(points, starts, widths, counts, choice, closed, incu
 
     Per location: its interval bounds and midpoints, the lower bound's arrival and
     departure headings, the three leg headings and, if ``incumbent`` has a row per
-    location, the incumbent's heading.
+    location, the incumbent's heading.  An end of an open sequence has one leg
+    heading, and the lower bound's heading on its missing side is an interval bound:
+    the repeats are left out (a repeat comes after its first, so the walk picks the
+    same headings).
     """
     n = points.shape[0]
     lb_heads = np.empty((n, 2))
@@ -517,13 +520,22 @@ def _upper_bound_candidates(points, starts, widths, counts, choice, closed, incu
         for a in range(k):
             candidates[i, a] = starts[i, a]
             candidates[i, k + a] = starts[i, a] + 0.5 * widths[i, a]
-        candidates[i, 2 * k] = lb_heads[i, 0]
-        candidates[i, 2 * k + 1] = lb_heads[i, 1]
-        for j in range(3):
-            candidates[i, 2 * k + 2 + j] = legs[i, j]
+        first = not closed and i == 0
+        last = not closed and i == n - 1
+        c = 2 * k
+        if not first:
+            candidates[i, c] = lb_heads[i, 0]
+            c += 1
+        if not last:
+            candidates[i, c] = lb_heads[i, 1]
+            c += 1
+        for j in range(1 if first or last else 3):
+            candidates[i, c] = legs[i, j]
+            c += 1
         if has_incumbent:
-            candidates[i, 2 * k + 5] = incumbent[i]
-        n_candidates[i] = 2 * k + _FIXED_CANDIDATES + has_incumbent
+            candidates[i, c] = incumbent[i]
+            c += 1
+        n_candidates[i] = c
     return n_candidates
 
 
