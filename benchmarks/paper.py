@@ -159,9 +159,19 @@ def evaluation_rates(seconds):
     points = random_instance(100, 1.0, 1)
     print(f'\nfitness evaluations per second at n = 100 ({seconds:g} s of EA each; the paper: '
           'WiSM-EA 75.4e3, WIRIS-EA 221, IRIS-EA 7.84)')
-    for method in ('wism-ea', 'wiris-ea', 'iris-ea'):
-        tour = plan_tour(points, time_limit=seconds, method=method, seed=1, paper_timing=True)
-        print(f'  {method:>9}: {tour.evaluations / seconds:12,.1f} evaluations/s '
+    # The exact fitnesses on one thread (the paper's setting) and on the default two.
+    for method, options in (('wism-ea', {}), ('wiris-ea', {'fitness_threads': 1}),
+                            ('wiris-ea', {}), ('iris-ea', {'fitness_threads': 1}),
+                            ('iris-ea', {})):
+        if method not in _WARM:
+            warm_up(method)
+            _WARM.add(method)
+        tour = plan_tour(points, time_limit=seconds, method=method, seed=1, paper_timing=True,
+                         **options)
+        threads = tour.parameters.get('fitness_threads')
+        label = method if method == 'wism-ea' else f'{method}, {threads} thread' + \
+            ('s' if threads > 1 else '')
+        print(f'  {label:>20}: {tour.evaluations / seconds:12,.1f} evaluations/s '
               f'({tour.evaluations} in {seconds:g} s, {tour.generations} generations)',
               flush=True)
 

@@ -189,3 +189,50 @@ def test_selection_keeps_the_elite_and_truncates_the_offspring():
         np.testing.assert_array_equal(best, offspring[np.argmin(offspring_fitness)])
     np.testing.assert_array_equal(population[:elite], np.tile(best, (elite, 1)))
     np.testing.assert_array_equal(fitness[elite:], np.sort(offspring_fitness)[:size - elite])
+
+
+@pytest.mark.parametrize('min_batch', [1, 3])
+def test_batched_evaluation_runs_the_same_search(min_batch):
+    """evaluate_many with any batch size gives the run that one-at-a-time evaluate gives."""
+    points = np.random.default_rng(4).uniform(size=(25, 2))
+    evaluate = tour_length(points)
+    parameters = EAParameters(population_size=24, elite_size=3)
+    batches = []
+
+    def evaluate_many(rows):
+        batches.append(len(rows))
+        return np.array([evaluate(row) for row in rows])
+
+    runs = [evolve(random_population(25, 24, np.random.default_rng(1)), parameters, seed=7,
+                   max_generations=30, **fitness)
+            for fitness in ({'evaluate': evaluate},
+                            {'evaluate_many': evaluate_many, 'min_batch': min_batch})]
+    np.testing.assert_array_equal(runs[0].sequence, runs[1].sequence)
+    assert runs[0].estimate == runs[1].estimate
+    assert runs[1].evaluations == 24 * 31
+    assert min(batches) >= min_batch
+    with pytest.raises(ValueError, match='exactly one'):
+        evolve(random_population(25, 24, 0), parameters, evaluate=evaluate,
+               evaluate_many=evaluate_many, max_generations=1)
+    with pytest.raises(ValueError, match='min_batch'):
+        evolve(random_population(25, 24, 0), parameters, evaluate_many=evaluate_many,
+               max_generations=1, min_batch=0)
+
+
+def test_cancellation_stops_a_slow_batch_evaluator_promptly():
+    """Batches of a slow evaluator stay near 5 ms of work: a cancel is seen within one."""
+    points = np.random.default_rng(0).uniform(size=(20, 2))
+    base = tour_length(points)
+
+    def slow_many(rows):
+        time.sleep(0.01 * len(rows))
+        return np.array([base(row) for row in rows])
+
+    stop_at = time.perf_counter() + 0.2
+    t0 = time.perf_counter()
+    result = evolve(random_population(20, 20, np.random.default_rng(0)),
+                    EAParameters(population_size=20, elite_size=2), evaluate_many=slow_many,
+                    seed=0, should_stop=lambda: time.perf_counter() > stop_at)
+    assert result.stop_reason == 'cancelled'
+    assert time.perf_counter() - t0 < 0.5
+    assert np.isfinite(result.estimate)

@@ -245,6 +245,20 @@ def test_fitness_k_max_sets_the_windowed_iris_resolution():
         plan_tour(points, time_limit=1.0, method='wiris-ea', fitness_k_max=0)
 
 
+@pytest.mark.parametrize('method', ['wiris-ea', 'iris-ea'])
+def test_fitness_threads_only_share_the_work(method):
+    """A capped exact-fitness EA run is the same on 1 and 2 threads; 0 threads is refused."""
+    points = random_instance(14, 1.0, seed=14)
+    runs = [plan_tour(points, time_limit=60.0, method=method, seed=4, fitness_threads=threads,
+                      max_generations=3, population_size=8, elite_size=2)
+            for threads in (1, 2)]
+    np.testing.assert_array_equal(runs[0].sequence, runs[1].sequence)
+    assert runs[0].estimate == runs[1].estimate
+    assert runs[0].evaluations == runs[1].evaluations == 8 * 4
+    with pytest.raises(ValueError, match='fitness_threads'):
+        plan_tour(points, time_limit=1.0, method=method, fitness_threads=0)
+
+
 @pytest.mark.parametrize('method, options, search', [
     ('awism-ea', {'max_generations': 5}, StopReason.GENERATIONS),
     ('wism-ea', {'max_evaluations': 2000}, StopReason.EVALUATIONS),

@@ -186,3 +186,44 @@ def test_numba_window_costs_are_open_iris_of_each_window(n, window_size, density
         wiris.window_cost([0] * window_size)
     with pytest.raises(ValueError, match='window must hold'):
         wiris.window_cost([n] * (window_size + 1))
+
+
+@pytest.mark.parametrize('threads, max_cached', [(1, 1 << 20), (2, 1 << 20), (2, 4)])
+def test_batch_estimates_are_the_windows_timed_iris(threads, max_cached):
+    """
+    tour_estimates gives each row (1/w) Σ of its windows' timed open IRIS (eq. 9).
+
+    The batch repeats rows, holds a row and its reverse (shared windows) and rows that
+    share windows with the cache from an earlier batch; 4 slots evict within a batch.
+    """
+    n, radius = 10, 1.5
+    points = random_instance(n, 1.0, seed=2) * radius
+    rng = np.random.default_rng(2)
+    first = np.stack([rng.permutation(n) for _ in range(3)])
+    second = np.concatenate([first[:1], first[:1], first[1:2, ::-1],
+                             np.stack([rng.permutation(n) for _ in range(3)])])
+    reference = {}
+
+    def window_cost(window):
+        canonical = window.copy()
+        canonical_window(canonical)
+        key = tuple(canonical)
+        if key not in reference:
+            reference[key] = solve_dtp(points[canonical], np.arange(4), turning_radius=radius,
+                                       closed=False, k_max=16, gap_tolerance=0.0,
+                                       time_limit=1e6).cost
+        return reference[key]
+
+    with WindowedIris(points, turning_radius=radius, k_max=16, max_cached=max_cached,
+                      threads=threads) as wiris:
+        for batch in (first, second):
+            estimates = wiris.tour_estimates(batch)
+            expected = [sum(window_cost(w) for w in windows(row, 3)) / 3 for row in batch]
+            np.testing.assert_allclose(estimates, expected, rtol=1e-12)
+        assert wiris.tour_estimates(np.zeros((0, n), dtype=np.int64)).shape == (0,)
+        with pytest.raises(ValueError, match='permutation'):
+            wiris.tour_estimates(np.zeros((1, n), dtype=np.int64))
+        with pytest.raises(ValueError, match='sequences must be'):
+            wiris.tour_estimates(first[:, :-1])
+    with pytest.raises(ValueError, match='threads'):
+        WindowedIris(points, threads=0)

@@ -34,7 +34,7 @@ import numpy as np
 
 from .budget import StopReason
 from .surrogate import inversion_estimate, sequence_estimate
-from .validation import check_options, Interval, option
+from .validation import check_integer, check_options, Interval, option
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -274,16 +274,19 @@ def seed_state(seed) -> np.ndarray:
 
 
 def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
-           evaluate=None, seed=None, deadline: float | None = None,
+           evaluate=None, evaluate_many=None, seed=None, deadline: float | None = None,
            max_generations: int | None = None, max_evaluations: int | None = None,
            should_stop=None, on_progress=None, scale: float = 1.0,
-           inject=None) -> EAResult:
+           inject=None, min_batch: int = 1) -> EAResult:
     """
     Run Algorithm 1 from ``initial_population`` until a stop condition.
 
     Fitness comes from ``surrogate`` (a :class:`~wism_planner.surrogate.TourEstimator`,
-    the fast path: whole generations in numba) or from ``evaluate`` (a function from
-    one sequence to its cost; the stop conditions are checked between calls).
+    the fast path: whole generations in numba), from ``evaluate`` (a function from
+    one sequence to its cost; the stop conditions are checked between calls) or from
+    ``evaluate_many`` (a function from an (m, n) array of sequences to their m costs,
+    called on batches of about 5 ms of work, between which the stop conditions are
+    checked: an evaluator that shares a batch among threads).
 
     :param deadline: ``time.perf_counter()`` value at which to stop, or None.
     :param max_generations: stop after this many generations, or None.
@@ -293,6 +296,8 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
     :param scale: multiplies the surrogate's unit-radius estimates (the turning radius).
     :param inject: polled between chunks; a sequence it returns replaces the worst
         individual (a tour found meanwhile by another solver).
+    :param min_batch: the fewest rows per ``evaluate_many`` call, even when a row takes
+        longer than a chunk (the evaluator's thread count).
     :raises ValueError: if no stop condition is given or the inputs are inconsistent.
     """
     t0 = time.perf_counter()
@@ -301,8 +306,8 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
         return (should_stop is not None and should_stop()) or \
             (deadline is not None and time.perf_counter() >= deadline)
 
-    if (surrogate is None) == (evaluate is None):
-        raise ValueError('give exactly one of surrogate and evaluate')
+    if sum(f is not None for f in (surrogate, evaluate, evaluate_many)) != 1:
+        raise ValueError('give exactly one of surrogate, evaluate and evaluate_many')
     if deadline is None and max_generations is None and max_evaluations is None \
             and should_stop is None:
         raise ValueError('evolve needs a deadline, a generation or evaluation cap, or '
@@ -325,14 +330,33 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
         def evaluate(sequence):
             return sequence_estimate(pts, sequence, model, cache, work)
 
+    min_batch = check_integer(min_batch, 'min_batch')
+    batch = {'rows': min_batch}
+
+    def evaluate_rows(rows, out, first_free):
+        # Fill out[:k] with the fitness of rows[:k] and return k, the rows done before
+        # a stop condition (the first one regardless if first_free).
+        done = 0
+        while done < len(rows):
+            if (done > 0 or not first_free) and interrupted():
+                break
+            if evaluate_many is None:
+                out[done] = evaluate(rows[done])
+                done += 1
+                continue
+            stop = min(len(rows), done + batch['rows'])
+            t_batch = time.perf_counter()
+            out[done:stop] = evaluate_many(rows[done:stop])
+            per_row = max((time.perf_counter() - t_batch) / (stop - done), 1e-7)
+            batch['rows'] = max(min_batch, min(2 * batch['rows'],
+                                               int(_CHUNK_SECONDS / per_row)))
+            done = stop
+        return done
+
     # The first individual is always evaluated; a large population of long tours can
     # take longer than the budget, so the rest stop at the deadline (unevaluated = inf).
     fitness = np.full(size, np.inf)
-    for i in range(size):
-        if i > 0 and interrupted():
-            break
-        fitness[i] = evaluate(population[i])
-    evaluations = int(np.count_nonzero(np.isfinite(fitness)))
+    evaluations = evaluate_rows(population, fitness, True)
     first = int(np.argmin(fitness))
     best = population[first].copy()
     best_value = np.array([fitness[first]])
@@ -364,8 +388,8 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
             if extra is not None:
                 worst = int(np.argmax(fitness))
                 population[worst] = extra
-                fitness[worst] = evaluate(population[worst])
-                evaluations += 1
+                evaluations += evaluate_rows(population[worst:worst + 1],
+                                             fitness[worst:worst + 1], True)
                 if fitness[worst] < best_value[0]:
                     best_value[0] = fitness[worst]
                     best[:] = population[worst]
@@ -385,12 +409,7 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
             # generation is dropped.
             _breed(population, fitness, offspring, parameters.tournament_size, p_m, state,
                    used, origins)
-            for c in range(size):
-                if interrupted():
-                    break
-                offspring_fitness[c] = evaluate(offspring[c])
-            else:
-                c = size
+            c = evaluate_rows(offspring, offspring_fitness, False)
             if c < size:
                 evaluations += c
                 continue

@@ -60,6 +60,7 @@ from .etsp import euclidean_tour, start_at_zero, start_etsp
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
 from .surrogate import load_model, SurrogateModel, TourEstimator
+from .threads import ThreadTeam
 from .validation import (check_options, check_points, check_positive_number, Flag, Interval,
                          option)
 from .windows import WindowedIris
@@ -92,6 +93,9 @@ class FitnessParameters:
                              Interval(int, 1, 1 << 26))
     fitness_k_max: int = option(16, 'IRIS k_max of the exact fitnesses (wiris-ea, iris-ea)',
                                 Interval(int, 1, 1 << 20))
+    fitness_threads: int = option(
+        2, 'Threads that share the exact fitnesses of a generation (wiris-ea, iris-ea)',
+        Interval(int, 1, 64))
 
     def __post_init__(self):
         check_options(self)
@@ -772,7 +776,7 @@ class _Run:
         max_generations = self.params.limits.max_generations
         max_evaluations = self.params.limits.max_evaluations
         paper_timing = self.params.limits.paper_timing
-        evaluator = self._fitness(method)
+        evaluator, close_fitness = self._fitness(method)
         if self.deadline.cancelled():
             self.stop_reason = self.search_reason = StopReason.CANCELLED
             return
@@ -883,6 +887,7 @@ class _Run:
                             should_stop=self.deadline.cancelled, on_progress=on_progress,
                             inject=between_chunks, **evaluator)
         finally:
+            close_fitness()
             if helper is not None:
                 helper.close()
         take_helper()
@@ -896,7 +901,7 @@ class _Run:
             if 'surrogate' in evaluator:
                 incumbent = evaluator['surrogate'].tour_estimate(self.sequence)
             elif self.deadline.remaining() >= _EXACT_SETUP_SECONDS_PER_TARGET * self.n:
-                incumbent = evaluator['evaluate'](self.sequence)
+                incumbent = evaluator['evaluate_many'](self.sequence[None])[0]
             else:
                 incumbent = math.inf
             if result.estimate < incumbent:
@@ -946,25 +951,41 @@ class _Run:
             self.pick = self.sequence
 
     def _fitness(self, method):
-        """Return the EA's fitness: the surrogate (fast path) or an exact evaluation."""
+        """
+        Return the EA's fitness and a function that ends its threads.
+
+        The fitness is the surrogate (the fast path) or an exact evaluation of batches
+        of sequences, shared by ``fitness_threads`` threads.
+        """
+        fitness = self.params.fitness
         if method in SURROGATE_METHODS:
-            model = self.params.fitness.model
+            model = fitness.model
             if not isinstance(model, SurrogateModel):
                 model = load_model(model)
             return {'surrogate': TourEstimator(self.points, model, turning_radius=self.r,
-                                               cache_size=self.params.fitness.cache_size),
-                    'scale': self.r}
-        fitness_k_max = self.params.fitness.fitness_k_max
+                                               cache_size=fitness.cache_size),
+                    'scale': self.r}, lambda: None
         if method == 'wiris-ea':
-            return {'evaluate': WindowedIris(self.points, turning_radius=self.r,
-                                             k_max=fitness_k_max).tour_estimate}
+            wiris = WindowedIris(self.points, turning_radius=self.r, k_max=fitness.fitness_k_max,
+                                 threads=fitness.fitness_threads)
+            return {'evaluate_many': wiris.tour_estimates,
+                    'min_batch': fitness.fitness_threads}, wiris.close
         points, r = self.points, self.r
+        team = ThreadTeam(fitness.fitness_threads)
 
-        def evaluate(sequence):
-            return solve_dtp(points, sequence, turning_radius=r, k_max=fitness_k_max,
-                             gap_tolerance=0.0).cost
+        def evaluate_many(sequences):
+            costs = np.empty(len(sequences))
 
-        return {'evaluate': evaluate}
+            def work(start, stop):
+                for row in range(start, stop):
+                    costs[row] = solve_dtp(points, sequences[row], turning_radius=r,
+                                           k_max=fitness.fitness_k_max, gap_tolerance=0.0).cost
+
+            team.run(work, len(sequences))
+            return costs
+
+        return {'evaluate_many': evaluate_many, 'min_batch': fitness.fitness_threads}, \
+            team.close
 
 
 def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:

@@ -32,6 +32,7 @@ import numpy as np
 
 from .dtp import iris_kernel, IrisParameters
 from .dubins import check_turning_radius
+from .threads import ThreadTeam
 from .validation import check_integer, check_points, check_sequence
 
 # Fibonacci hashing constant (2^64 / golden ratio) for the window-cost table.
@@ -129,6 +130,12 @@ def new_table(cache_size: int, dtype=np.float64, name: str = 'cache_size') -> tu
             np.array([0, 0, 64 - bits], dtype=np.int64))
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
+def _bucket(key, shift):
+    """Return the first slot of ``key``'s bucket (Fibonacci hashing, 2^(64 - shift) buckets)."""
+    return np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> np.uint64(shift)) * 2
+
+
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def lookup(keys, values, stats, key):
     """
@@ -137,7 +144,7 @@ def lookup(keys, values, stats, key):
     Buckets hold two slots, the most recently used first; on a miss the first entry
     moves to the second slot (evicting it) and the caller fills the first.
     """
-    first = np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> np.uint64(stats[2])) * 2
+    first = _bucket(key, stats[2])
     if keys[first] == key:
         stats[0] += 1
         return first, True
@@ -193,6 +200,62 @@ def _iris_estimate(pts, sequence, table, idx, window, k_max, gap_tolerance):
     return total / (idx.shape[0] - 1)
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _fresh_windows(pts, sequences, table, idx):
+    """
+    Return the keys and positions (m, w + 1, 2) of the distinct uncached windows of rows.
+
+    Windows in canonical orientation, sorted by key.
+    """
+    keys = table[0]
+    shift = table[2][2]
+    rows, n = sequences.shape
+    found = np.empty(rows * n, dtype=np.int64)
+    where = np.empty(rows * n, dtype=np.int64)
+    m = 0
+    for r in range(rows):
+        for i in range(n):
+            key = window_key_kernel(sequences[r], i, idx)
+            first = _bucket(key, shift)
+            if keys[first] != key and keys[first + 1] != key:
+                found[m] = key
+                where[m] = r * n + i
+                m += 1
+    order = np.argsort(found[:m], kind='mergesort')
+    distinct = np.zeros(m, dtype=np.bool_)
+    count = 0
+    for a in range(m):
+        if a == 0 or found[order[a]] != found[order[a - 1]]:
+            distinct[a] = True
+            count += 1
+    fresh_keys = np.empty(count, dtype=np.int64)
+    fresh = np.empty((count, idx.shape[0], 2))
+    b = 0
+    for a in range(m):
+        if distinct[a]:
+            fresh_keys[b] = found[order[a]]
+            r, i = divmod(where[order[a]], n)
+            window_key_kernel(sequences[r], i, idx)
+            for j in range(idx.shape[0]):
+                fresh[b, j, 0] = pts[idx[j], 0]
+                fresh[b, j, 1] = pts[idx[j], 1]
+            b += 1
+    return fresh_keys, fresh
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _iris_estimates(pts, sequences, table, idx, window, k_max, gap_tolerance, fresh_keys,
+                    fresh_values, out):
+    """Store the solved windows, then fill ``out`` with each row's :func:`_iris_estimate`."""
+    keys, values, stats = table
+    for b in range(fresh_keys.shape[0]):
+        slot, hit = lookup(keys, values, stats, fresh_keys[b])
+        keys[slot] = fresh_keys[b]
+        values[slot] = fresh_values[b]
+    for r in range(sequences.shape[0]):
+        out[r] = _iris_estimate(pts, sequences[r], table, idx, window, k_max, gap_tolerance)
+
+
 class WindowedIris:
     """
     The windowed cost C̃_w of sequences over one target set, by open IRIS per window.
@@ -205,10 +268,13 @@ class WindowedIris:
     :param max_cached: slots of the window table (see :func:`new_table`): each window's
         cost and lower bound are kept, a window and its reverse sharing an entry, so
         re-evaluating similar sequences is cheap.
+    :param threads: threads that solve the new windows of a :meth:`tour_estimates`
+        batch; pool threads end on :meth:`close` or with a ``with`` block.
     """
 
     def __init__(self, points, turning_radius: float = 1.0, window_size: int = 3,
-                 k_max: int = 16, gap_tolerance: float = 0.0, max_cached: int = 1 << 20):
+                 k_max: int = 16, gap_tolerance: float = 0.0, max_cached: int = 1 << 20,
+                 threads: int = 1):
         self.points = check_points(points).copy()
         if len(self.points) < 2:
             raise ValueError('points must hold at least 2 locations')
@@ -222,6 +288,7 @@ class WindowedIris:
         self._table = new_table(max_cached, np.complex128, 'max_cached')
         self._idx = np.zeros(self.window_size + 1, dtype=np.int64)
         self._window = np.zeros((self.window_size + 1, 2))
+        self._team = ThreadTeam(threads)
 
     def window_cost(self, window) -> tuple:
         """Return (open-DTP cost, its lower bound) of one window, in metres."""
@@ -245,6 +312,42 @@ class WindowedIris:
     def tour_estimate(self, sequence) -> float:
         """Return C̃_w(sequence) (eq. 9) with open-IRIS window costs, in metres."""
         return float(self._estimate(sequence).real)
+
+    def tour_estimates(self, sequences) -> np.ndarray:
+        """
+        Return C̃_w (eq. 9) of each row of ``sequences`` (m, n), in metres.
+
+        The batch's distinct new windows are solved first, split over the threads;
+        the estimates equal :meth:`tour_estimate`'s row by row.
+        """
+        rows = np.asarray(sequences)
+        n = len(self.points)
+        if rows.ndim != 2 or rows.shape[1] != n:
+            raise ValueError(f'sequences must be an (m, {n}) array of sequences; got shape '
+                             f'{rows.shape}')
+        rows = np.stack([check_sequence(row, n) for row in rows]) if len(rows) else \
+            np.zeros((0, n), dtype=np.int64)
+        fresh_keys, fresh = _fresh_windows(self._unit_points, rows, self._table, self._idx)
+        values = np.empty(len(fresh_keys), dtype=np.complex128)
+
+        def solve(start, stop):
+            open_costs(fresh[start:stop], self.k_max, self.gap_tolerance, values[start:stop])
+
+        self._team.run(solve, len(fresh_keys))
+        out = np.empty(len(rows), dtype=np.complex128)
+        _iris_estimates(self._unit_points, rows, self._table, self._idx, self._window,
+                        self.k_max, self.gap_tolerance, fresh_keys, values, out)
+        return out.real * self.turning_radius
+
+    def close(self) -> None:
+        """End the pool threads of :meth:`tour_estimates` (it starts them again if called)."""
+        self._team.close()
+
+    def __enter__(self) -> 'WindowedIris':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def tour_lower_bound(self, sequence) -> float:
         """Return (1/w) Σ of the windows' open-DTP lower bounds: <= the closed DTP (eq. 10)."""
