@@ -222,25 +222,21 @@ def _fresh_windows(pts, sequences, table, idx):
                 where[m] = r * n + i
                 m += 1
     order = np.argsort(found[:m], kind='mergesort')
-    distinct = np.zeros(m, dtype=np.bool_)
+    fresh_keys = np.empty(m, dtype=np.int64)
+    fresh = np.empty((m, idx.shape[0], 2))
     count = 0
     for a in range(m):
-        if a == 0 or found[order[a]] != found[order[a - 1]]:
-            distinct[a] = True
-            count += 1
-    fresh_keys = np.empty(count, dtype=np.int64)
-    fresh = np.empty((count, idx.shape[0], 2))
-    b = 0
-    for a in range(m):
-        if distinct[a]:
-            fresh_keys[b] = found[order[a]]
-            r, i = divmod(where[order[a]], n)
-            window_key_kernel(sequences[r], i, idx)
-            for j in range(idx.shape[0]):
-                fresh[b, j, 0] = pts[idx[j], 0]
-                fresh[b, j, 1] = pts[idx[j], 1]
-            b += 1
-    return fresh_keys, fresh
+        key = found[order[a]]
+        if count > 0 and fresh_keys[count - 1] == key:
+            continue
+        fresh_keys[count] = key
+        r, i = divmod(where[order[a]], n)
+        window_key_kernel(sequences[r], i, idx)
+        for j in range(idx.shape[0]):
+            fresh[count, j, 0] = pts[idx[j], 0]
+            fresh[count, j, 1] = pts[idx[j], 1]
+        count += 1
+    return fresh_keys[:count], fresh[:count]
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
