@@ -49,9 +49,12 @@ _WIDTH_SLACK = 1.0 + 1e-9
 _POLISH_MIN_STEP = 1e-5
 # The upper bound's work in units of one candidate pair (a Dubins length and its share
 # of the dynamic program): the polish costs about this many per target, and a first
-# guess of the seconds per unit (later ones use the rate measured in the run).
+# guess of the seconds per unit (later ones use the rate measured in the run).  The
+# first upper bound measured 0.9-2.1e-8 s a unit (n = 25 to 5000, d = 0.1 to 100); a
+# guess of 6e-8 skipped it in a 10 ms share at n = 100 (1.8 ms), leaving the tour on
+# its first headings at twice the length.
 _POLISH_UNITS_PER_TARGET = 1000
-_UPPER_BOUND_SECONDS_PER_UNIT = 6e-8
+_UPPER_BOUND_SECONDS_PER_UNIT = 2.5e-8
 # Predictions from a measured rate are taken this much longer (the rate grows with the
 # number of intervals; an upper bound's more, and it cannot be cut).
 _PREDICTION_SAFETY = 1.1
