@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from support import dense_optimum, leg_lengths
-from wism_planner.dtp import leg_heading_cost, leg_headings, solve_dtp
+from wism_planner.dtp import leg_heading_cost, leg_heading_tour, leg_headings, solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.instances import random_instance
 
@@ -82,6 +82,13 @@ def test_leg_heading_cost_is_the_best_tour_over_leg_headings(n, closed, scale, s
     cost = leg_heading_cost(points, closed)
     assert cost == pytest.approx(best, rel=1e-12, abs=1e-12)
     assert cost >= solve_dtp(points, np.arange(n), closed=closed).lower_bound - 1e-9
+    # The tour's headings: one of each location's three, realising the cost.
+    headings = np.empty(n)
+    assert leg_heading_tour(points, closed, headings) == cost
+    assert all(np.any(np.isclose(np.mod(candidates[i], 2 * math.pi), headings[i], atol=1e-12))
+               for i in range(n))
+    legs = leg_lengths(points, np.arange(n), headings, 1.0, closed)
+    assert sum(legs) == pytest.approx(cost, rel=1e-9, abs=1e-12)
 
 
 @pytest.mark.parametrize('turning_radius, closed', [(1.0, True), (0.4, False), (2.5, True)])

@@ -88,6 +88,21 @@ def test_large_sets_in_small_budgets(method, n, time_limit):
         assert tour.warnings or method in ('wism-ea', 'wiris-ea', 'iris-ea', 'awism-ea')
 
 
+@pytest.mark.parametrize('n, density', [(2000, 1.0), (100, 100.0)])
+def test_a_50_ms_plan_is_near_the_euclidean_baseline(n, density):
+    """
+    At 50 ms the default is within 1.5x LKH's Euclidean tour with IRIS headings (1 s).
+
+    Bisector headings alone are 2x that at n = 2000, and at n = 100, d = 100 when the
+    quick IRIS skipped its first upper bound on a pessimistic time guess.
+    """
+    points = random_instance(n, density, seed=n)
+    reference = plan_tour(points, time_limit=1.0, method='baseline')
+    tour, elapsed, _ = plan(points, 'awism-ea', 0.05)
+    assert elapsed < 0.05 + 1.0
+    assert tour.cost <= 1.5 * reference.cost
+
+
 def test_the_default_at_5000_targets_holds_a_short_budget():
     """Five thousand targets in 0.5 s: our own Euclidean tour, never a random one."""
     points = random_instance(5000, 1.0, seed=4)

@@ -394,13 +394,13 @@ def leg_headings(points, closed, out):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def leg_heading_cost(points, closed):
+def leg_heading_tour(points, closed, out):
     """
     Length (unit radius) of the shortest tour of ``points`` on :func:`leg_headings`.
 
     A feasible tour, so an upper bound on the DTP's optimum; near-straight runs of
     close locations get their straight path.  The walk is IRIS's own, over three
-    candidate headings per location.
+    candidate headings per location; ``out`` (n,) receives its headings.
     """
     n = points.shape[0]
     candidates = np.empty((n, 3))
@@ -409,7 +409,17 @@ def leg_heading_cost(points, closed):
     offsets = _block_offsets(counts, closed)
     weights = np.empty(offsets[-1])
     _dubins_matrix(points, candidates, counts, closed, weights, offsets)
-    return _shortest_walk(weights, offsets, counts, counts, closed, np.zeros(n, np.int64))
+    choice = np.zeros(n, np.int64)
+    cost = _shortest_walk(weights, offsets, counts, counts, closed, choice)
+    for i in range(n):
+        out[i] = _mod2pi(candidates[i, choice[i]])
+    return cost
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def leg_heading_cost(points, closed):
+    """Length (unit radius) of :func:`leg_heading_tour`."""
+    return leg_heading_tour(points, closed, np.empty(points.shape[0]))
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')

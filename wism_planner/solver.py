@@ -53,7 +53,7 @@ import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline, StopReason
-from .dtp import IrisParameters, relative_gap, solve_dtp, tour_poses
+from .dtp import IrisParameters, leg_heading_tour, relative_gap, solve_dtp, tour_poses
 from .dubins import check_turning_radius
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, start_at_zero, start_etsp
@@ -619,8 +619,20 @@ class _Run:
     def construct(self):
         """Build the incumbent: our Euclidean tour with bisector, then quick IRIS headings."""
         sequence = euclidean_tour(self.points, self.deadline.share(_CONSTRUCT_SHARE))
-        self.offer(sequence, bisector_headings(self.points, sequence))
+        self.first_headings(sequence)
         self.quick_headings(sequence)
+
+    def first_headings(self, sequence):
+        """
+        Offer ``sequence`` with headings found in O(n) Dubins lengths, before any IRIS.
+
+        Chord bisectors, and the best tour over each target's leg directions (straight
+        through runs of close targets: n = 2000, d = 1: 6,581 against 11,409, in 2.5 ms).
+        """
+        self.offer(sequence, bisector_headings(self.points, sequence))
+        headings = np.empty(self.n)
+        leg_heading_tour(np.ascontiguousarray(self.points[sequence] / self.r), True, headings)
+        self.offer(sequence, headings)
 
     def quick_headings(self, sequence, share=_QUICK_SHARE) -> bool:
         """Offer ``sequence`` with quick IRIS headings if the budget allows them."""
@@ -676,7 +688,7 @@ class _Run:
         sequence = start_at_zero(tour)
         self.report('lkh')
         if not self.quick_headings(sequence):
-            self.offer(sequence, bisector_headings(self.points, sequence))
+            self.first_headings(sequence)
         return sequence
 
     def close(self):
