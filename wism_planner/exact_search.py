@@ -39,7 +39,7 @@ import numpy as np
 
 from .budget import Deadline
 from .dtp import DTPSolution, solve_dtp
-from .dubins import _mod2pi, dubins_length_kernel
+from .dubins import _mod2pi, _sincos, chord_frame, chord_length, dubins_length_kernel
 from .etsp import (_dist, _move_segment, insertion_successor, neighbour_lists, next_active,
                    reverse_stretch, start_at_zero)
 
@@ -85,13 +85,37 @@ def _direction(pts, a, b):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _place(pts, x, hx, t, y, hy, current, best):
+def _via(pts, x, hx, t, y, hy):
+    """
+    The legs x -> t -> y with x's and y's headings fixed, for :func:`_via_cost`.
+
+    Each leg's chord frame and the fixed headings' sines and cosines: a heading of t
+    then costs one sine and cosine for both legs, and no square root.
+    """
+    ux1, uy1, d1 = chord_frame(pts[t, 0] - pts[x, 0], pts[t, 1] - pts[x, 1])
+    ux2, uy2, d2 = chord_frame(pts[y, 0] - pts[t, 0], pts[y, 1] - pts[t, 1])
+    sx, cx = _sincos(hx)
+    sy, cy = _sincos(hy)
+    return (ux1, uy1, d1, sx, cx, hx, ux2, uy2, d2, sy, cy, hy)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _via_cost(via, h):
+    """Return the length of the legs of :func:`_via` with t's heading ``h``."""
+    ux1, uy1, d1, sx, cx, hx, ux2, uy2, d2, sy, cy, hy = via
+    s, c = _sincos(h)
+    return chord_length(ux1, uy1, d1, sx, cx, hx, s, c, h) + \
+        chord_length(ux2, uy2, d2, s, c, h, sy, cy, hy)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _place(pts, via, x, t, y, current, best):
     """
     Return (cost, heading) of the best sampled heading of t between x and y.
 
     The candidates: the chord directions around t and _SAMPLES headings around the
     circle from ``current``, whose cost (``best``) the caller knows; the legs
-    x -> t -> y with x's and y's headings fixed.
+    x -> t -> y of ``via``.
     """
     best_h = current
     for k in range(_SAMPLES + 2):
@@ -104,7 +128,7 @@ def _place(pts, x, hx, t, y, hy, current, best):
         else:
             # current + pi among them (_SAMPLES even): the target driven the other way.
             h = current + (k - 2) * (2.0 * PI / _SAMPLES)
-        cost = _leg(pts, x, hx, t, h) + _leg(pts, t, h, y, hy)
+        cost = _via_cost(via, h)
         if cost < best:
             best = cost
             best_h = h
@@ -112,14 +136,14 @@ def _place(pts, x, hx, t, y, hy, current, best):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _refine(pts, x, hx, t, y, hy, h, cost):
-    """Step-halving descent of t's heading from h (cost: its two legs); returns (cost, h)."""
+def _refine(via, h, cost):
+    """Step-halving descent of t's heading from h (cost: the legs of ``via``); (cost, h)."""
     step = PI / _SAMPLES
     while step >= _MIN_STEP:
         moved = False
         for sign in (1.0, -1.0):
             trial = h + sign * step
-            value = _leg(pts, x, hx, t, trial) + _leg(pts, t, trial, y, hy)
+            value = _via_cost(via, trial)
             if value < cost - 1e-13:
                 cost = value
                 h = trial
@@ -137,9 +161,10 @@ def _reheading(pts, tour, pos, head, t):
     i = pos[t]
     x = tour[(i - 1) % n]
     y = tour[(i + 1) % n]
-    before = _leg(pts, x, head[x], t, head[t]) + _leg(pts, t, head[t], y, head[y])
-    cost, h = _place(pts, x, head[x], t, y, head[y], head[t], before)
-    cost, h = _refine(pts, x, head[x], t, y, head[y], h, cost)
+    via = _via(pts, x, head[x], t, y, head[y])
+    before = _via_cost(via, head[t])
+    cost, h = _place(pts, via, x, t, y, head[t], before)
+    cost, h = _refine(via, h, cost)
     if cost < before - _EPS:
         head[t] = h
         return before - cost
@@ -257,9 +282,8 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
                 if bound - base >= removal:
                     continue
                 if length == 1:
-                    h = head[s0]
-                    cost, h = _place(pts, c, head[c], s0, cn, head[cn], h,
-                                     _leg(pts, c, head[c], s0, h) + _leg(pts, s0, h, cn, head[cn]))
+                    via = _via(pts, c, head[c], s0, cn, head[cn])
+                    cost, h = _place(pts, via, c, s0, cn, head[s0], _via_cost(via, head[s0]))
                     if removal - (cost - base) > _EPS:
                         _move_segment(tour, pos, first, 1, c, False, scratch)
                         head[s0] = h
