@@ -54,8 +54,10 @@ _MIN_STEP = 1e-5
 # along the tour for a few nanometres).
 _EPS = 1e-9
 _HEADING_GAIN = 1e-6
-# Targets spanned by a kick's double bridge, at most.
+# Targets spanned by a kick's double bridge, at most; once the search is stale (see
+# _STALE_KICKS_PER_TARGET), the wider window.
 _KICK_WINDOW = 12
+_STALE_KICK_WINDOW = 30
 # Targets examined per kernel call of the first descent, and kicks per call of the
 # iterated search, before the deadline is checked again (a few milliseconds).
 _CHUNK_STEPS = 100
@@ -399,8 +401,9 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
     """
     n = tour.shape[0]
     kept = 0
-    window = min(_KICK_WINDOW, n - 1)
     for _ in range(kicks):
+        stuck = stale[0] >= _STALE_KICKS_PER_TARGET * n
+        window = min(_STALE_KICK_WINDOW if stuck else _KICK_WINDOW, n - 1)
         saved_tour[:] = tour
         saved_head[:] = head
         start, u, v = _double_bridge(tour, pos, state, window, scratch)
