@@ -89,7 +89,7 @@ def _direction(pts, a, b):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _via(pts, x, hx, t, y, hy):
     """
-    The legs x -> t -> y with x's and y's headings fixed, for :func:`_via_cost`.
+    Return the legs x -> t -> y with x's and y's headings fixed, for :func:`_via_cost`.
 
     Each leg's chord frame and the fixed headings' sines and cosines: a heading of t
     then costs one sine and cosine for both legs, and no square root.

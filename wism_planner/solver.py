@@ -617,7 +617,7 @@ class _Run:
     # Phases.
 
     def construct(self):
-        """Build the incumbent: our Euclidean tour with bisector, then quick IRIS headings."""
+        """Build the incumbent: our Euclidean tour, its first headings, then quick IRIS ones."""
         sequence = euclidean_tour(self.points, self.deadline.share(_CONSTRUCT_SHARE))
         self.first_headings(sequence)
         self.quick_headings(sequence)
@@ -626,8 +626,9 @@ class _Run:
         """
         Offer ``sequence`` with headings found in O(n) Dubins lengths, before any IRIS.
 
-        Chord bisectors, and the best tour over each target's leg directions (straight
-        through runs of close targets: n = 2000, d = 1: 6,581 against 11,409, in 2.5 ms).
+        Chord bisectors, and the best tour over each target's leg directions: straight
+        through runs of close targets, where bisectors need loops (n = 2000, d = 1:
+        about half the length, in 2.5 ms).
         """
         self.offer(sequence, bisector_headings(self.points, sequence))
         headings = np.empty(self.n)
