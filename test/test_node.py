@@ -327,10 +327,12 @@ def test_a_new_set_preempts_and_a_parameter_change_applies_to_the_next_run(ros):
     assert len(probe.inbox['path']) == 1
 
 
-@pytest.mark.parametrize('threads', [1, 2])
-def test_cancel_mid_run_publishes_nothing(ros, threads):
+@pytest.mark.parametrize('options', [{'threads': 1}, {'threads': 2},
+                                     {'method': 'wiris-ea', 'fitness_threads': 2}],
+                         ids=['awism-ea', 'awism-ea-2-threads', 'wiris-ea-2-threads'])
+def test_cancel_mid_run_publishes_nothing(ros, options):
     """~/cancel stops a running plan: success, no path; a second cancel has nothing."""
-    planner, probe = ros(time_limit=20.0, threads=threads)
+    planner, probe = ros(time_limit=20.0, **options)
     probe.wait_ready()
     probe.publish(random_instance(100, 1.0, seed=6))
     assert probe.spin_until(lambda: probe.inbox['best_cost'], 10.0)
