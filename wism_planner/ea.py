@@ -330,12 +330,12 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
         def evaluate(sequence):
             return sequence_estimate(pts, sequence, model, cache, work)
 
-    min_batch = check_integer(min_batch, 'min_batch')
-    batch = {'rows': min_batch}
+    batch_rows = check_integer(min_batch, 'min_batch')
 
     def evaluate_rows(rows, out, first_free):
         # Fill out[:k] with the fitness of rows[:k] and return k, the rows done before
         # a stop condition (the first one regardless if first_free).
+        nonlocal batch_rows
         done = 0
         while done < len(rows):
             if (done > 0 or not first_free) and interrupted():
@@ -344,12 +344,11 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
                 out[done] = evaluate(rows[done])
                 done += 1
                 continue
-            stop = min(len(rows), done + batch['rows'])
+            stop = min(len(rows), done + batch_rows)
             t_batch = time.perf_counter()
             out[done:stop] = evaluate_many(rows[done:stop])
             per_row = max((time.perf_counter() - t_batch) / (stop - done), 1e-7)
-            batch['rows'] = max(min_batch, min(2 * batch['rows'],
-                                               int(_CHUNK_SECONDS / per_row)))
+            batch_rows = max(min_batch, min(2 * batch_rows, int(_CHUNK_SECONDS / per_row)))
             done = stop
         return done
 
