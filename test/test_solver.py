@@ -24,7 +24,7 @@ import pytest
 from support import dense_optimum, leg_lengths
 from wism_planner.budget import StopReason
 from wism_planner.instances import random_instance
-from wism_planner.solver import METHODS, PHASES, plan_tour, TICK_SECONDS
+from wism_planner.solver import METHODS, PHASES, plan_tour, TICK_SECONDS, warm_up
 
 
 @pytest.mark.parametrize('method', METHODS)
@@ -145,6 +145,7 @@ def test_time_limit_is_the_whole_budget():
 def test_cancellation_returns_promptly_with_the_best_so_far():
     """should_stop ends the EA within milliseconds; the tour is still complete."""
     points = random_instance(100, 1.0, seed=7)
+    warm_up()  # compiling the kernels is not part of the cancel's latency
     cancel = threading.Event()
     threading.Timer(0.3, cancel.set).start()
     t0 = time.perf_counter()
