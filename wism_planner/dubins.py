@@ -51,13 +51,16 @@ _NOISE = 1e-14
 
 def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
     """
-    Numba's inline cost model for the formula set: inline only into the batch kernels.
+    Numba's inline cost model for the formula set: inline only into the length kernels.
 
     LLVM vectorises a loop only when no call is left in its body: batch_lengths gets
-    the words, dubins_lengths_kernel the relative frame.  Everywhere else a plain call
-    compiles in a fraction of the time (an inlined copy of the words costs about 4 s).
+    the words, dubins_lengths_kernel the relative frame.  dubins_length_kernel gets the
+    relative frame too (its tuple, returned through memory, cost 3 ns a call).  Everywhere
+    else a plain call compiles in a fraction of the time (an inlined copy of the words
+    costs about 4 s).
     """
-    return caller_info.func_id.func_name in ('batch_lengths', 'dubins_lengths_kernel')
+    return caller_info.func_id.func_name in ('batch_lengths', 'dubins_lengths_kernel',
+                                             'dubins_length_kernel')
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -288,13 +291,20 @@ def _ccc_length(sa, ca, m, vx, vy, s, best):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
-def _mixed_length(sa, ca, sb, cb, m, turn, d, best):
-    """Return the length of LSR when its lower bound p + ``turn`` beats ``best``, else inf."""
+def _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best):
+    """Return min(LSR, RSL) when the lower bound of either beats ``best``, else inf."""
     p2, p, vx, vy = _lsr_straight(sa, ca, sb, cb, d)
-    if p2 < 0.0 or p + turn >= best:
+    p2_right, p_right, wx, wy = _lsr_straight(-sa, ca, -sb, cb, d)
+    # A mixed word's arcs turn both ways, by t - q = m or -m_right: t + q >= min of both.
+    # One test for the pair: the two atan2 calls then overlap, and the branch mispredicts
+    # less often than one test per word (LSR passes 69 %, RSL 56 % on random pairs).
+    turn = min(m, m_right) - 4.0 * _LOOP_EPS
+    if min(p, p_right) + turn >= best:
         return np.inf
     t, q = _lsr_arcs(sa, ca, m, vx, vy)
-    return t + p + q
+    t_right, q_right = _lsr_arcs(-sa, ca, m_right, wx, wy)
+    lsr = t + p + q if p2 >= 0.0 else np.inf
+    return min(lsr, t_right + p_right + q_right if p2_right >= 0.0 else np.inf)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
@@ -309,10 +319,7 @@ def shortest_length(sa, ca, sb, cb, m, d):
     lsl_p, lsl_turn, lx, ly = _lsl(sa, ca, sb, cb, m, d)
     rsr_p, rsr_turn, rx, ry = _lsl(-sa, ca, -sb, cb, m_right, d)
     best = min(lsl_p + lsl_turn, rsr_p + rsr_turn)
-    # A mixed word's arcs turn both ways, by t - q = m or -m_right: t + q >= min of both.
-    turn = min(m, m_right) - 4.0 * _LOOP_EPS
-    best = min(best, _mixed_length(sa, ca, sb, cb, m, turn, d, best))
-    best = min(best, _mixed_length(-sa, ca, -sb, cb, m_right, turn, d, best))
+    best = min(best, _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best))
     best = min(best, _ccc_length(sa, ca, m, lx, ly, lsl_p, best))
     return min(best, _ccc_length(-sa, ca, m_right, rx, ry, rsr_p, best))
 
