@@ -106,17 +106,32 @@ def test_the_descent_ends_at_a_two_opt_optimum(seed):
     assert best_two_opt_gain(points, result.sequence, result.headings) <= 1e-7 * result.cost
 
 
-def test_each_heading_is_locally_optimal_against_its_legs():
-    """Turning any one heading by a small angle either way lengthens the tour."""
-    points = random_instance(30, 1.0, seed=4)
-    sequence, headings = start(points)
-    result = improve_tour(points, sequence, headings, iterate=False)
+def assert_headings_locally_optimal(points, result):
+    """Assert that turning any one heading a little either way lengthens the tour."""
     total = sum(leg_lengths(points, result.sequence, result.headings))
-    for i in range(30):
+    for i in range(len(points)):
         for delta in (1e-3, -1e-3):
             turned = result.headings.copy()
             turned[i] += delta
             assert sum(leg_lengths(points, result.sequence, turned)) >= total - 1e-9
+
+
+def test_each_heading_is_locally_optimal_against_its_legs():
+    points = random_instance(30, 1.0, seed=4)
+    sequence, headings = start(points)
+    assert_headings_locally_optimal(points, improve_tour(points, sequence, headings,
+                                                         iterate=False))
+
+
+def test_after_kicks_the_final_descent_refines_the_headings_within_the_deadline():
+    """The kicks refine headings coarsely; the time kept back polishes the best tour."""
+    points = random_instance(30, 1.0, seed=4)
+    sequence, headings = start(points)
+    t0 = time.perf_counter()
+    result = improve_tour(points, sequence, headings, deadline=Deadline(0.3), seed=1)
+    assert time.perf_counter() - t0 < 0.3 + 0.5
+    assert result.kicks > 0 and result.local_optimum
+    assert_headings_locally_optimal(points, result)
 
 
 def test_kicks_only_ever_keep_shorter_tours():

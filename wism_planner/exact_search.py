@@ -46,9 +46,16 @@ from .etsp import (_dist, _move_segment, insertion_successor, neighbour_lists, n
 # Nearest neighbours per target tried as new adjacencies.
 _NEIGHBOURS = 10
 # Headings sampled per circle for a relocated target, and for a heading move before its
-# step-halving refinement (which stops at _MIN_STEP rad).
+# step-halving refinement, which stops at _SEARCH_STEP rad while the search runs and at
+# _FINE_STEP in the final descent.  Most heading moves of the search are undone by the
+# next kick: n = 100, 2 s of kicks (benchmarks/exact_search.py, 16 instances), C_r
+# d = 1 / 10: 0.499 / 0.403 at 1e-5 rad (736 / 514 kicks/s), 0.498 / 0.392 at 1e-4,
+# 0.501 / 0.385 at 1e-3, 0.486 / 0.377 at 1e-2 (2,377 / 2,040), 0.490 / 0.372 at 3e-2,
+# 0.496 / 0.377 at 0.1.
 _SAMPLES = 8
-_MIN_STEP = 1e-5
+_SEARCH_STEP = 1e-2
+_FINE_STEP = 1e-5
+_FINE_RESERVE = 2.0
 # Smallest gain accepted (unit radius), and the smallest gain of a heading move that
 # makes its neighbours active again (smaller ones are kept without: they would ripple
 # along the tour for a few nanometres).
@@ -138,10 +145,10 @@ def _place(pts, via, x, t, y, current, best):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _refine(via, h, cost):
+def _refine(via, h, cost, min_step):
     """Step-halving descent of t's heading from h (cost: the legs of ``via``); (cost, h)."""
     step = PI / _SAMPLES
-    while step >= _MIN_STEP:
+    while step >= min_step:
         moved = False
         for sign in (1.0, -1.0):
             trial = h + sign * step
@@ -157,8 +164,8 @@ def _refine(via, h, cost):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _reheading(pts, tour, pos, head, t):
-    """Give t its best heading against its two legs; return the gain (>= 0)."""
+def _reheading(pts, tour, pos, head, t, min_step):
+    """Give t its best heading against its two legs (to ``min_step`` rad); the gain (>= 0)."""
     n = tour.shape[0]
     i = pos[t]
     x = tour[(i - 1) % n]
@@ -166,7 +173,7 @@ def _reheading(pts, tour, pos, head, t):
     via = _via(pts, x, head[x], t, y, head[y])
     before = _via_cost(via, head[t])
     cost, h = _place(pts, via, x, t, y, head[t], before)
-    cost, h = _refine(via, h, cost)
+    cost, h = _refine(via, h, cost, min_step)
     if cost < before - _EPS:
         head[t] = h
         return before - cost
@@ -174,9 +181,9 @@ def _reheading(pts, tour, pos, head, t):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _heading_move(pts, tour, pos, head, t):
+def _heading_move(pts, tour, pos, head, t, min_step):
     """Re-head t; True if that gained at least _HEADING_GAIN (then its legs changed)."""
-    return _reheading(pts, tour, pos, head, t) >= _HEADING_GAIN
+    return _reheading(pts, tour, pos, head, t, min_step) >= _HEADING_GAIN
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -310,7 +317,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratch, touched,
-             moves):
+             moves, min_step):
     """
     Apply improving moves from active targets; True once none is active.
 
@@ -327,11 +334,11 @@ def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratc
         if _two_opt(pts, tour, pos, head, neighbours, a, touched) or \
                 _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
             for t in touched:
-                _reheading(pts, tour, pos, head, t)
+                _reheading(pts, tour, pos, head, t, min_step)
                 active[t] = True
             moves[0] += 1
             continue
-        if _heading_move(pts, tour, pos, head, a):
+        if _heading_move(pts, tour, pos, head, a, min_step):
             _activate_around(tour, pos, active, a)
             moves[0] += 1
             continue
@@ -411,10 +418,10 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
         # The ends of the three new legs.
         for k in (0, 1, v - u, v - u + 1, v, v + 1):
             t = tour[(start + k) % n]
-            _reheading(pts, tour, pos, head, t)
+            _reheading(pts, tour, pos, head, t, _SEARCH_STEP)
             active[t] = True
         while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
-                           touched, moves):
+                           touched, moves, _SEARCH_STEP):
             pass
         cost = _tour_cost(pts, tour, head)
         stale[0] += 1
@@ -452,14 +459,17 @@ class SearchResult(NamedTuple):
 
 def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
                  deadline: Deadline | None = None, seed=None, iterate: bool = True,
-                 max_kicks: int | None = None) -> SearchResult:
+                 max_kicks: int | None = None, polish: bool = True) -> SearchResult:
     """
     Return the tour (``headings`` in sequence order) improved on true lengths.
 
     Descends to a local optimum of the 2-opt, Or-opt and heading moves and then, with
     ``iterate``, kicks and descends again until ``deadline`` expires (or after
-    ``max_kicks`` kicks); never longer than the input.  Sets of fewer than 5 targets
-    are returned as they are.
+    ``max_kicks`` kicks); never longer than the input.  The search refines headings to
+    _SEARCH_STEP rad; with ``polish``, a final descent takes the best tour's to
+    _FINE_STEP (time for it is kept back from the kicks; leave it to a caller that
+    re-heads the tour by IRIS next).  Sets of fewer than 5 targets are returned as they
+    are.
     """
     r = float(turning_radius)
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64) / r)
@@ -481,18 +491,26 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     start_cost = _tour_cost(pts, tour, head)
     start_tour, start_head = tour.copy(), head.copy()
     moves = np.zeros(1, dtype=np.int64)
-    swept_at = -1
-    converged = False
-    while not deadline.expired():
-        if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS, scratch,
-                    touched, moves):
-            # A target is left inactive when only a neighbour's heading moved a little:
-            # sweep all until one whole sweep makes no move.
-            if moves[0] == swept_at:
-                converged = True
-                break
-            swept_at = moves[0]
-            active[:] = True
+    t0 = time.perf_counter()
+
+    def converge(min_step, until):
+        """Descend until a whole sweep makes no move (True) or ``until`` expires."""
+        swept_at = -1
+        while not until.expired():
+            if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS,
+                        scratch, touched, moves, min_step):
+                # A target is left inactive when only a neighbour's heading moved a
+                # little: sweep all until one whole sweep makes no move.
+                if moves[0] == swept_at:
+                    return True
+                swept_at = moves[0]
+                active[:] = True
+        return False
+
+    converged = converge(_SEARCH_STEP, deadline)
+    # The final descent to _FINE_STEP, from a local optimum, took 1.3-1.9 times the first
+    # descent's time (n = 100-2000, LKH's tour): the kicks leave it twice that.
+    reserve = _FINE_RESERVE * (time.perf_counter() - t0) if polish else 0.0
     cost = _tour_cost(pts, tour, head)
     kicks = kept = 0
     # Kicks go on until the deadline: without one there is no end.
@@ -505,7 +523,8 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         best_head = head.copy()
         stale = np.zeros(1, dtype=np.int64)
         current = cost
-        while not deadline.expired() and (max_kicks is None or kicks < max_kicks):
+        kicking = deadline.until(deadline.end - reserve)
+        while not kicking.expired() and (max_kicks is None or kicks < max_kicks):
             chunk = _CHUNK_KICKS if max_kicks is None else min(_CHUNK_KICKS, max_kicks - kicks)
             cost, current, more = _iterate(pts, tour, pos, head, neighbours, active, cursor,
                                            chunk, state, cost, current, scratch, touched,
@@ -514,6 +533,11 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
             kept += more
             kicks += chunk
         tour, head = best_tour, best_head
+        pos[tour] = np.arange(n)
+    if converged and polish:
+        active[:] = True
+        converged = converge(_FINE_STEP, deadline)
+        cost = _tour_cost(pts, tour, head)
     if not cost < start_cost:
         tour, head, cost = start_tour, start_head, start_cost
     tour = start_at_zero(tour)
@@ -539,8 +563,10 @@ def search_round(points, sequence, headings, turning_radius: float, deadline: De
     solution = solve_dtp(points, sequence, turning_radius=turning_radius, k_max=_ROUND_K_MAX,
                          gap_tolerance=_ROUND_GAP, time_limit=limit,
                          should_stop=deadline.cancelled, initial_headings=headings)
+    # Its headings are rough (_SEARCH_STEP): the next round's IRIS, or the planner's
+    # final one, re-heads the tour.
     result = improve_tour(points, sequence, solution.headings, turning_radius,
-                          deadline=deadline, seed=seed, iterate=timed)
+                          deadline=deadline, seed=seed, iterate=timed, polish=False)
     return solution, result
 
 
