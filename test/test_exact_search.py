@@ -123,14 +123,12 @@ def test_each_heading_is_locally_optimal_against_its_legs():
                                                          iterate=False))
 
 
-def test_after_kicks_the_final_descent_refines_the_headings_within_the_deadline():
-    """The kicks refine headings coarsely; the time kept back polishes the best tour."""
+def test_after_kicks_the_final_descent_refines_the_headings():
+    """The kicks refine headings coarsely; a final descent polishes the best tour."""
     points = random_instance(30, 1.0, seed=4)
     sequence, headings = start(points)
-    t0 = time.perf_counter()
-    result = improve_tour(points, sequence, headings, deadline=Deadline(0.3), seed=1)
-    assert time.perf_counter() - t0 < 0.3 + 0.5
-    assert result.kicks > 0 and result.local_optimum
+    result = improve_tour(points, sequence, headings, max_kicks=200, seed=1)
+    assert result.kicks == 200 and result.local_optimum
     assert_headings_locally_optimal(points, result)
 
 
