@@ -20,6 +20,6 @@
     cache_size: 1048576        # window costs the surrogate caches
     fitness_k_max: 16          # IRIS k_max of the exact fitnesses (wiris-ea, iris-ea)
     fitness_threads: 2         # threads sharing those fitnesses per generation
-    local_search_share: 0.5    # awism-ea: share of the search for true-length local search
+    local_search_share: 0.75   # awism-ea: share of the search for true-length local search
     threads: 1                 # awism-ea: 2 runs that local search beside the EA as well
     samples: 8                 # headings per target of method sa

@@ -127,8 +127,10 @@ class SearchLimits:
 class MemeticParameters:
     """awism-ea's local search on true Dubins lengths after the surrogate EA."""
 
+    # n = 100, 10 s, d = 0.1 / 1 / 10: C_r 0.942 / 0.469 / 0.342 at 0.5, 0.941 / 0.467 / 0.336
+    # at 0.75; 1 s and n = 25, n = 500 at 30 s: the same within noise (benchmarks/paper.py).
     local_search_share: float = option(
-        0.5, 'Share of the search time (awism-ea) for the local search on true lengths '
+        0.75, 'Share of the search time (awism-ea) for the local search on true lengths '
         'after the EA (which keeps at least 2 ms per target); 0 leaves it out',
         Interval(float, 0.0, 1.0))
     threads: int = option(
