@@ -466,10 +466,9 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     Descends to a local optimum of the 2-opt, Or-opt and heading moves and then, with
     ``iterate``, kicks and descends again until ``deadline`` expires (or after
     ``max_kicks`` kicks); never longer than the input.  The search refines headings to
-    _SEARCH_STEP rad; with ``polish``, a final descent takes the best tour's to
-    _FINE_STEP (time for it is kept back from the kicks; leave it to a caller that
-    re-heads the tour by IRIS next).  Sets of fewer than 5 targets are returned as they
-    are.
+    0.01 rad; with ``polish``, a final descent takes the best tour's to 1e-5 rad (time
+    for it is kept back from the kicks; leave it to a caller that re-heads the tour by
+    IRIS next).  Sets of fewer than 5 targets are returned as they are.
     """
     r = float(turning_radius)
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64) / r)
