@@ -114,8 +114,9 @@ _PIO2_HI = 1.57079632673412561417e+00
 _PIO2_LO = 6.07710050650619224932e-11
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _atan2(y, x):
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _angle(y, x, full_turn):
+    """Return atan2(y, x) in (-pi, pi], or in [0, 2*pi] when ``full_turn`` (a literal bool)."""
     # Written with selects only: on random headings every branch here would mispredict.
     ax = abs(x)
     ay = abs(y)
@@ -126,17 +127,37 @@ def _atan2(y, x):
     num = mn * _SQRT3 - mx if reduce else mn
     den = mn + mx * _SQRT3 if reduce else mx
     den = den if den > 0.0 else 1.0
-    z = num / den
+    # The angle is offset +- atan(num / den), offset and sign from the octant: the selects
+    # run beside the division and the polynomial, one FMA after them.
+    steep = ay > ax
+    behind = x < 0.0
+    below = y < 0.0
+    offset = math.pi / 6.0 if reduce else 0.0
+    offset = 0.5 * math.pi - offset if steep else offset
+    offset = math.pi - offset if behind else offset
+    offset = ((TWO_PI if full_turn else 0.0) - offset) if below else offset
+    # atan's argument changes sign with each of steep, behind and below (a product of
+    # signs: a select on a boolean xor compiles to branches); den > 0 takes it.
+    sign = math.copysign(1.0, x) * math.copysign(1.0, y)
+    z = num / math.copysign(den, -sign if steep else sign)
     u = z * z
     u2 = u * u
     u4 = u2 * u2
     c = _ATAN
     poly = ((c[0] + c[1] * u) + (c[2] + c[3] * u) * u2
             + ((c[4] + c[5] * u) + (c[6] + c[7] * u) * u2) * u4 + c[8] * u4 * u4)
-    r = z * poly + (math.pi / 6.0 if reduce else 0.0)
-    r = 0.5 * math.pi - r if ay > ax else r
-    r = math.pi - r if x < 0.0 else r
-    return -r if y < 0.0 else r
+    return offset + z * poly
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _atan2(y, x):
+    return _angle(y, x, False)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _turn_angle(y, x):
+    """Return the angle of (x, y) as a left turn in [0, 2*pi): _mod2pi_near(_atan2(y, x))."""
+    return _snap(_angle(y, x, True))
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -163,7 +184,7 @@ def _sincos(x):
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _turn_to(ux, uy, vx, vy):
     """Left turn (rad, in [0, 2*pi)) from direction (ux, uy) to direction (vx, vy)."""
-    return _mod2pi_near(_atan2(ux * vy - uy * vx, ux * vx + uy * vy))
+    return _turn_angle(ux * vy - uy * vx, ux * vx + uy * vy)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -177,7 +198,7 @@ def _in_arc(ux, uy, wx, wy, sweep, vx, vy, slack):
     before_w = vx * wy - vy * wx >= -slack
     # Up to a half-turn, v = -u passes both tests when w = u: v must face the bisector too.
     ahead = vx * (ux + wx) + vy * (uy + wy) >= -slack
-    return (after_u & before_w & ahead) if sweep <= math.pi else (after_u | before_w)
+    return (after_u & before_w & ahead) | ((sweep > math.pi) & (after_u | before_w))
 
 
 # The word formulas take the start and end headings relative to the chord as sines and
@@ -234,7 +255,7 @@ def _lrl_arcs(sa, ca, m, vx, vy, sh, ch, p):
     # t = (direction of v) - alpha + pi - h: the angle of -v conj(u_alpha) exp(-ih).
     zx = ca * vx + sa * vy
     zy = ca * vy - sa * vx
-    t = _mod2pi_near(_atan2(sh * zx - ch * zy, -ch * zx - sh * zy))
+    t = _turn_angle(sh * zx - ch * zy, -ch * zx - sh * zy)
     return t, _mod2pi_near(m - t + p)
 
 

@@ -29,8 +29,8 @@ import math
 import numba as nb
 import numpy as np
 
-from .dubins import (_atan2, _FMA, _in_arc, _mod2pi, _mod2pi_near, _sincos, check_turning_radius,
-                     chord_frame, shortest_length, to_chord, TWO_PI)
+from .dubins import (_atan2, _FMA, _in_arc, _mod2pi, _sincos, _turn_angle,
+                     check_turning_radius, chord_frame, shortest_length, to_chord, TWO_PI)
 
 # Headings within this angle outside an interval still count as inside.  Erring on the
 # permissive side can only lower the DIP, which keeps it a valid lower bound.
@@ -78,7 +78,7 @@ def _bound_to_free(x1, y1, h, sh, ch, x2, y2, low_x, low_y, high_x, high_y, widt
             ty = vy * straight + turn * vx
             inside = _in_interval(low_x, low_y, high_x, high_y, width, tx, ty, dist2)
             if straight < best and inside:
-                arc = _mod2pi_near(_atan2(turn * (ch * ty - sh * tx), ch * tx + sh * ty))
+                arc = _turn_angle(turn * (ch * ty - sh * tx), ch * tx + sh * ty)
                 if arc + straight < best:
                     best = arc + straight
                     best_end = h + turn * arc
@@ -98,8 +98,8 @@ def _bound_to_free(x1, y1, h, sh, ch, x2, y2, low_x, low_y, high_x, high_y, widt
                 ex = turn * (y2 - c2y)
                 ey = -turn * (x2 - c2x)
                 if _in_interval(low_x, low_y, high_x, high_y, width, ex, ey, 1.0):
-                    arc1 = _mod2pi_near(_atan2(turn * (ch * my - sh * mx), ch * mx + sh * my))
-                    arc2 = _mod2pi_near(_atan2(turn * (ex * my - ey * mx), ex * mx + ey * my))
+                    arc1 = _turn_angle(turn * (ch * my - sh * mx), ch * mx + sh * my)
+                    arc2 = _turn_angle(turn * (ex * my - ey * mx), ex * mx + ey * my)
                     if arc1 + arc2 < best:
                         best = arc1 + arc2
                         best_end = h + turn * (arc1 - arc2)
