@@ -115,6 +115,62 @@ def test_lrl_word():
     assert sum(m.segments) == pytest.approx(m.length, abs=1e-12)
 
 
+def drive(pose, steering, length, turning_radius):
+    """Return the pose after driving ``length`` with steering +1 (left), -1 (right), 0."""
+    x, y, theta = pose
+    if steering == 0:
+        return x + length * math.cos(theta), y + length * math.sin(theta), theta
+    r = steering * turning_radius
+    turned = theta + length / r
+    return x + r * (math.sin(turned) - math.sin(theta)), \
+        y - r * (math.cos(turned) - math.cos(theta)), turned
+
+
+# Arcs at the loop and existence thresholds: none, rounding noise, just short of a full turn.
+THRESHOLD_ARCS = [0.0, 1e-15, 1e-12, 1e-9, 1e-7, math.pi, 2 * math.pi - 1e-9,
+                  2 * math.pi - 1e-12]
+
+
+def test_ccc_paths_bound_the_length_and_maneuvers_reach_the_end():
+    """
+    Driving LRL or RLR arcs, threshold arcs included, ends where no maneuver is longer.
+
+    The driven path is a feasible one: the shortest is no longer.  The maneuver's segments
+    add up to its length, scalar and batch agree, and driving them reaches the end.  A
+    middle arc of pi (the circles touch) is ill-conditioned: its sine rounds by 1e-16, its
+    angle by 1e-8.
+    """
+    rng = np.random.default_rng(11)
+    r = 0.8
+    starts = []
+    driven = []
+    ends = []
+    for _ in range(3000):
+        start = (*rng.uniform(-3, 3, 2), rng.uniform(-4, 4))
+        outer = 1 if rng.random() < 0.5 else -1
+        arcs = [rng.choice(THRESHOLD_ARCS) if rng.random() < 0.4 else rng.uniform(0, 2 * math.pi)
+                for _ in range(2)]
+        middle = rng.uniform(math.pi, 2 * math.pi) if rng.random() < 0.8 else math.pi
+        pose = start
+        for steering, arc in zip((outer, -outer, outer), (arcs[0], middle, arcs[1])):
+            pose = drive(pose, steering, arc * r, r)
+        starts.append(start)
+        driven.append((arcs[0] + middle + arcs[1]) * r)
+        ends.append(pose)
+    batch = dubins_lengths(starts, ends, r)
+    for start, end, length, batch_length in zip(starts, ends, driven, batch):
+        shortest = dubins_length(start, end, r)
+        assert shortest <= length + 1e-7 * r
+        assert batch_length == pytest.approx(shortest, abs=1e-9)
+        maneuver = dubins_maneuver(start, end, r)
+        assert sum(maneuver.segments) == pytest.approx(maneuver.length, abs=1e-12)
+        pose = start
+        for letter, segment in zip(maneuver.word, maneuver.segments):
+            pose = drive(pose, {'L': 1, 'S': 0, 'R': -1}[letter], segment, r)
+        assert math.hypot(pose[0] - end[0], pose[1] - end[1]) <= 1e-6
+        assert abs(math.remainder(pose[2] - end[2], 2 * math.pi)) <= 1e-8
+
+
 def test_heading_wrapping():
     """Headings that differ by whole turns give the same length."""
     a = dubins_length((0, 0, 0.4), (2, 1, -1.0))

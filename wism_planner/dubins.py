@@ -47,6 +47,9 @@ _LOOP_EPS = 1e-9
 # Rounding noise of the word formulas' unit-radius terms (the chord over the radius is
 # below 4 wherever the noise matters).
 _NOISE = 1e-14
+# LRL exists up to 4 radii between the left circles' centres: up to rounding noise, else an
+# LRL with a middle arc of pi (circles just touching) was lost to a longer word.
+_CCC_REACH = 4.0 + _NOISE
 
 
 def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
@@ -250,13 +253,38 @@ def _lrl_middle(s):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _lrl_arcs(sa, ca, m, vx, vy, sh, ch, p):
-    """Return the outer arcs (t, q) of LRL from LSL's straight segment and the middle arc."""
-    # t = (direction of v) - alpha + pi - h: the angle of -v conj(u_alpha) exp(-ih).
+def _lrl_length(sa, ca, sb, cb, m, vx, vy, s):
+    """
+    Return LRL's (length, p, ex, ey) from LSL's straight segment (vx, vy) of length s <= 4.
+
+    p is the middle arc and (ex, ey) the direction, relative to the start heading and of
+    length s, in which the first arc ends: the first arc is its left turn from (1, 0).
+    """
+    sh, ch, p = _lrl_middle(s)
+    # The first arc ends at the angle of -v conj(u_alpha) exp(-ih).
     zx = ca * vx + sa * vy
     zy = ca * vy - sa * vx
-    t = _turn_angle(sh * zx - ch * zy, -ch * zx - sh * zy)
-    return t, _mod2pi_near(m - t + p)
+    ex = -ch * zx - sh * zy
+    ey = sh * zx - ch * zy
+    # The outer arcs add up to r = m + p (mod 2*pi), or to r + 2*pi when the first one
+    # ends past r (an arc test, as LSL's: no atan2).  r's direction is exp(i m) exp(-2ih).
+    r = m + p - TWO_PI
+    r = r + TWO_PI if r < 0.0 else r
+    cm = ca * cb + sa * sb
+    sm = ca * sb - sa * cb
+    c2 = ch * ch - sh * sh
+    s2 = 2.0 * sh * ch
+    inside = _in_arc(1.0, 0.0, cm * c2 + sm * s2, sm * c2 - cm * s2, r, ex, ey,
+                     _LOOP_EPS * s + _NOISE)
+    return p + (r if inside else r + TWO_PI), p, ex, ey
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _lrl_first_arc(t, outer):
+    """Return LRL's first arc ``t`` (rad) agreeing with the arc test on ``outer``, both arcs."""
+    # The arc test and the atan2 round differently within its slack: a first arc just past
+    # the outer arcs' sum ends there, one just short of a full turn is none.
+    return min(t, outer) if t <= 0.5 * (outer + TWO_PI) else 0.0
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -279,12 +307,12 @@ def _words(sa, ca, sb, cb, m, d):
     p2, rsl_p, vx, vy = _lsr_straight(-sa, ca, -sb, cb, d)
     rsl_t, rsl_q = _lsr_arcs(-sa, ca, m_right, vx, vy)
     rsl = rsl_t + rsl_p + rsl_q if p2 >= 0.0 else np.inf
-    sh, ch, lrl_p = _lrl_middle(lsl_p)
-    lrl_t, lrl_q = _lrl_arcs(sa, ca, m, lx, ly, sh, ch, lrl_p)
-    lrl = lrl_t + lrl_p + lrl_q if lsl_p <= 4.0 else np.inf
-    sh, ch, rlr_p = _lrl_middle(rsr_p)
-    rlr_t, rlr_q = _lrl_arcs(-sa, ca, m_right, rx, ry, sh, ch, rlr_p)
-    rlr = rlr_t + rlr_p + rlr_q if rsr_p <= 4.0 else np.inf
+    lrl, lrl_p, ex, ey = _lrl_length(sa, ca, sb, cb, m, lx, ly, lsl_p)
+    lrl_t = _lrl_first_arc(_turn_angle(ey, ex), lrl - lrl_p)
+    lrl = lrl if lsl_p <= _CCC_REACH else np.inf
+    rlr, rlr_p, ex, ey = _lrl_length(-sa, ca, -sb, cb, m_right, rx, ry, rsr_p)
+    rlr_t = _lrl_first_arc(_turn_angle(ey, ex), rlr - rlr_p)
+    rlr = rlr if rsr_p <= _CCC_REACH else np.inf
     return (lsl_p + lsl_turn, lsl_t, lsl_p, lsr, lsr_t, lsr_p, rsl, rsl_t, rsl_p,
             rsr_p + rsr_turn, rsr_t, rsr_p, rlr, rlr_t, rlr_p, lrl, lrl_t, lrl_p)
 
@@ -296,19 +324,12 @@ def batch_length(sa, ca, sb, cb, m, d):
     return min(min(w[0], w[3]), min(w[6], w[9]), min(w[12], w[15]))
 
 
-# asin(x) <= x + (pi/2 - 1) x^3 on [0, 1]: (asin(x) - x) / x^3 has a series of positive terms.
-_ASIN_CUBIC = 0.5 * math.pi - 1.0
-
-
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
-def _ccc_length(sa, ca, m, vx, vy, s, best):
-    """Return the length of LRL when a lower bound of it beats ``best``, else inf."""
-    x = 0.25 * s
-    if s > 4.0 or TWO_PI - 2.0 * (x + _ASIN_CUBIC * x * x * x) >= best:
+def _ccc_length(sa, ca, sb, cb, m, vx, vy, s):
+    """Return the length of LRL from LSL's straight segment, inf where LRL does not exist."""
+    if s > _CCC_REACH:
         return np.inf
-    sh, ch, p = _lrl_middle(s)
-    t, q = _lrl_arcs(sa, ca, m, vx, vy, sh, ch, p)
-    return t + p + q
+    return _lrl_length(sa, ca, sb, cb, m, vx, vy, s)[0]
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
@@ -333,16 +354,17 @@ def shortest_length(sa, ca, sb, cb, m, d):
     """
     Length of the shortest word for unit radius, for scalar callers.
 
-    The words of :func:`_words`, but a word is evaluated only when a lower bound of its
-    length beats the shortest so far: LSL and RSR need no atan2, and the bounds none.
+    The words of :func:`_words`, but LSR and RSL are evaluated only when a lower bound of
+    their lengths beats LSL and RSR (which need no atan2), LRL and RLR only where they
+    exist (one atan2 each, for the middle arc).
     """
     m_right = _mod2pi_near(-m)
     lsl_p, lsl_turn, lx, ly = _lsl(sa, ca, sb, cb, m, d)
     rsr_p, rsr_turn, rx, ry = _lsl(-sa, ca, -sb, cb, m_right, d)
     best = min(lsl_p + lsl_turn, rsr_p + rsr_turn)
     best = min(best, _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best))
-    best = min(best, _ccc_length(sa, ca, m, lx, ly, lsl_p, best))
-    return min(best, _ccc_length(-sa, ca, m_right, rx, ry, rsr_p, best))
+    best = min(best, _ccc_length(sa, ca, sb, cb, m, lx, ly, lsl_p))
+    return min(best, _ccc_length(-sa, ca, -sb, cb, m_right, rx, ry, rsr_p))
 
 
 # The order ties are broken in: LSL, RSR, LSR, RSL, RLR, LRL (indices into WORDS).
