@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 
-from wism_planner.dubins import (dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver,
-                                 WORDS)
+from wism_planner.dubins import (_atan2, _sincos, dubins_length, dubins_lengths, dubins_maneuver,
+                                 relative_sincos, sample_maneuver, WORDS)
 
 
 def ompl_lengths(starts, ends, turning_radius):
@@ -113,6 +113,31 @@ def test_lrl_word():
     assert m.word == 'LRL'
     assert m.segments[1] > math.pi
     assert sum(m.segments) == pytest.approx(m.length, abs=1e-12)
+
+
+def test_polynomial_kernels_match_libm():
+    """The inlined sin/cos and atan2 kernels agree with libm to two ulp of the range."""
+    ulp = math.ulp(1.0)
+    rng = np.random.default_rng(5)
+    quarter = np.arange(-40, 41) * (math.pi / 4)
+    angles = np.concatenate([rng.uniform(-50, 50, 3000), rng.uniform(-1e4, 1e4, 300), quarter,
+                             np.nextafter(quarter, math.inf), np.nextafter(quarter, -math.inf),
+                             [0.0, -0.0, 1e-300, -1e-20, 2.0 ** 20]])
+    for theta in angles.tolist():
+        s, c = _sincos(theta)
+        assert abs(s - math.sin(theta)) <= 2 * ulp and abs(c - math.cos(theta)) <= 2 * ulp
+        ux, uy = math.cos(theta * 0.7 + 1.0), math.sin(theta * 0.7 + 1.0)
+        sa, ca = relative_sincos(theta, ux, uy)
+        assert abs(sa - (math.sin(theta) * ux - math.cos(theta) * uy)) <= 3 * ulp
+        assert abs(ca - (math.cos(theta) * ux + math.sin(theta) * uy)) <= 3 * ulp
+    # Octant and range-reduction boundaries, axes (signed zeros: the angle mod 2*pi), scales.
+    points = [(math.tan(math.pi / 12), 1.0), (1.0, 1.0), (-1.0, 1.0), (0.0, 1.0), (1.0, 0.0),
+              (0.0, -1.0), (-0.0, -1.0), (-1.0, -0.0), (3e-300, 1e-300), (1e300, -2e300)]
+    points += [tuple(p) for p in rng.normal(size=(3000, 2)) * rng.choice([1e-8, 1.0, 1e8],
+                                                                         (3000, 1))]
+    for y, x in points:
+        error = math.remainder(_atan2(y, x) - math.atan2(y, x), 2 * math.pi)
+        assert abs(error) <= 2 * math.ulp(math.pi)
 
 
 def drive(pose, steering, length, turning_radius):

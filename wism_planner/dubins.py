@@ -101,13 +101,12 @@ def _wrap_pi(x):
 # Polynomial kernels for atan2 and sin/cos, accurate to a few ulp: libm's calls cost
 # 12-20 ns each and dominated the maneuver; these inline and overlap.  Least-squares
 # fits in 40-digit arithmetic on the reduced ranges (atan: |z| <= tan(pi/12); sin, cos:
-# |r| <= pi/4), weighted by relative error.
+# |r| <= pi/4), weighted by relative error (sin to degree 13, its fit's error 1e-17).
 _ATAN = (1.0, -0.3333333333332989, 0.19999999998717238, -0.14285714101467445,
          0.11111097823847105, -0.09090368939725148, 0.07679332478434553,
          -0.06482883399541574, 0.044378725678378673)
-_SIN = (1.0, -0.16666666666666666, 0.008333333333333321, -0.00019841269841253104,
-        2.755731921338889e-06, -2.505210473797059e-08, 1.6058347588872334e-10,
-        -7.577866317713777e-13)
+_SIN = (1.0, -0.16666666666666638, 0.008333333333324098, -0.0001984126983121267,
+        2.7557314194305954e-06, -2.50508386574275e-08, 1.5901554148622334e-10)
 _COS = (1.0, -0.5, 0.04166666666666643, -0.0013888888888858955, 2.48015872828965e-05,
         -2.755731286500346e-07, 2.0875555065189322e-09, -1.1352119523387582e-11)
 _TAN_PI_12 = 0.2679491924311227
@@ -115,6 +114,9 @@ _SQRT3 = 1.7320508075688772
 # pi/2 split so that k * _PIO2_HI is exact for |k| < 2**20 (Cody-Waite reduction).
 _PIO2_HI = 1.57079632673412561417e+00
 _PIO2_LO = 6.07710050650619224932e-11
+# Adding and subtracting 1.5 * 2^52 rounds to the nearest integer (below 2^51 in
+# magnitude): two additions instead of a floor and an addition.
+_ROUND = 1.5 * 2.0 ** 52
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
@@ -164,8 +166,9 @@ def _turn_angle(y, x):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _sincos(x):
-    k = np.floor(x * (2.0 / math.pi) + 0.5)
+def _reduced_sincos(x):
+    """Return (sin r, cos r, quadrant) with x = r + quadrant * pi/2 (mod 2*pi), |r| <= pi/4."""
+    k = (x * (2.0 / math.pi) + _ROUND) - _ROUND
     r = (x - k * _PIO2_HI) - k * _PIO2_LO
     u = r * r
     u2 = u * u
@@ -173,10 +176,15 @@ def _sincos(x):
     a = _SIN
     b = _COS
     s = r * ((a[0] + a[1] * u) + (a[2] + a[3] * u) * u2
-             + ((a[4] + a[5] * u) + (a[6] + a[7] * u) * u2) * u4)
+             + ((a[4] + a[5] * u) + a[6] * u2) * u4)
     c = ((b[0] + b[1] * u) + (b[2] + b[3] * u) * u2
          + ((b[4] + b[5] * u) + (b[6] + b[7] * u) * u2) * u4)
-    quadrant = int(k) & 3
+    return s, c, int(k) & 3
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
+def _sincos(x):
+    s, c, quadrant = _reduced_sincos(x)
     odd = (quadrant & 1) != 0
     s1 = c if odd else s
     c1 = -s if odd else c
@@ -403,8 +411,16 @@ def to_chord(s, c, ux, uy):
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def relative_sincos(theta, ux, uy):
     """Return (sin, cos) of heading ``theta`` (rad) relative to the chord direction (ux, uy)."""
-    s, c = _sincos(theta)
-    return to_chord(s, c, ux, uy)
+    s, c, quadrant = _reduced_sincos(theta)
+    # exp(i theta) conj(u) = exp(i r) g with g = i^quadrant conj(u): g's selects run beside
+    # the polynomials, one product after them.
+    odd = (quadrant & 1) != 0
+    gx = uy if odd else ux
+    gy = ux if odd else -uy
+    flip = (quadrant & 2) != 0
+    gx = -gx if flip else gx
+    gy = -gy if flip else gy
+    return s * gx + c * gy, c * gx - s * gy
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
