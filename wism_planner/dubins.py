@@ -120,6 +120,30 @@ _ROUND = 1.5 * 2.0 ** 52
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _atan_poly(u):
+    """Return atan(z) / z for u = z^2, |z| <= tan(pi/12)."""
+    u2 = u * u
+    u4 = u2 * u2
+    c = _ATAN
+    return ((c[0] + c[1] * u) + (c[2] + c[3] * u) * u2
+            + ((c[4] + c[5] * u) + (c[6] + c[7] * u) * u2) * u4 + c[8] * u4 * u4)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _atan_reduced(num, den):
+    """
+    Return (upper, z) with atan(num / den) = (pi/6 if upper else 0) + atan(z), |z| <= tan(pi/12).
+
+    For 0 <= num <= den.  Both quotients at once, the range test beside the divisions:
+    atan(a) = pi/6 + atan((a*sqrt(3) - 1) / (a + sqrt(3))) on the upper range.
+    """
+    upper = num > den * _TAN_PI_12
+    z = num / den
+    z_upper = (num * _SQRT3 - den) / (num + den * _SQRT3)
+    return upper, (z_upper if upper else z)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
 def _angle(y, x, full_turn):
     """Return atan2(y, x) in (-pi, pi], or in [0, 2*pi] when ``full_turn`` (a literal bool)."""
     # Written with selects only: on random headings every branch here would mispredict.
@@ -127,13 +151,10 @@ def _angle(y, x, full_turn):
     ay = abs(y)
     mx = max(ax, ay)
     mn = min(ax, ay)
-    reduce = mn > mx * _TAN_PI_12
-    # atan(a) = pi/6 + atan((a*sqrt(3) - 1) / (a + sqrt(3))) on the upper range.
-    num = mn * _SQRT3 - mx if reduce else mn
-    den = mn + mx * _SQRT3 if reduce else mx
-    den = den if den > 0.0 else 1.0
-    # The angle is offset +- atan(num / den), offset and sign from the octant: the selects
-    # run beside the division and the polynomial, one FMA after them.
+    reduce, z = _atan_reduced(mn, mx)
+    z = z if mx > 0.0 else 0.0
+    # The angle is offset +- atan(z), offset and sign from the octant: the selects run
+    # beside the divisions and the polynomial, one FMA after them.
     steep = ay > ax
     behind = x < 0.0
     below = y < 0.0
@@ -142,16 +163,10 @@ def _angle(y, x, full_turn):
     offset = math.pi - offset if behind else offset
     offset = ((TWO_PI if full_turn else 0.0) - offset) if below else offset
     # atan's argument changes sign with each of steep, behind and below (a product of
-    # signs: a select on a boolean xor compiles to branches); den > 0 takes it.
+    # signs: a select on a boolean xor compiles to branches).
     sign = math.copysign(1.0, x) * math.copysign(1.0, y)
-    z = num / math.copysign(den, -sign if steep else sign)
-    u = z * z
-    u2 = u * u
-    u4 = u2 * u2
-    c = _ATAN
-    poly = ((c[0] + c[1] * u) + (c[2] + c[3] * u) * u2
-            + ((c[4] + c[5] * u) + (c[6] + c[7] * u) * u2) * u4 + c[8] * u4 * u4)
-    return offset + z * poly
+    sign = -sign if steep else sign
+    return offset + (sign * z) * _atan_poly(z * z)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -251,13 +266,18 @@ def _lsr_arcs(sa, ca, m, vx, vy):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _lrl_middle(s):
-    """Return the middle arc of LRL from LSL's straight length s: (sin h, cos h, 2*pi - 2h)."""
-    # s joins the two left circles' centres (LRL exists for s <= 4); the middle arc is
-    # 2*pi - acos(1 - s^2 / 8) = 2*pi - 2h with sin h = s / 4, in [pi, 2*pi].
+def _lrl_middle(vx, vy, s):
+    """Return the middle arc of LRL from LSL's straight segment: (sin h, cos h, 2*pi - 2h)."""
+    # s = |v| joins the two left circles' centres (LRL exists for s <= 4); the middle arc
+    # is 2*pi - acos(1 - s^2 / 8) = 2*pi - 2h with sin h = s / 4, in [pi, 2*pi].  cos h
+    # from |v|^2: the square roots run side by side.
     sh = 0.25 * s
-    ch = math.sqrt(max(1.0 - sh * sh, 0.0))
-    return sh, ch, TWO_PI - 2.0 * _atan2(sh, ch)
+    ch = 0.25 * math.sqrt(max(16.0 - (vx * vx + vy * vy), 0.0))
+    # h / 2 = atan(sh / (1 + ch)), an argument in [0, 1]: no octant to find.
+    reduce, z = _atan_reduced(sh, 1.0 + ch)
+    # 2*pi - 2h = 2*pi - 4 (pi/6 or 0 + atan(z)).
+    base = (4.0 / 3.0) * math.pi if reduce else TWO_PI
+    return sh, ch, base - 4.0 * z * _atan_poly(z * z)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -268,7 +288,7 @@ def _lrl_length(sa, ca, sb, cb, m, vx, vy, s):
     p is the middle arc and (ex, ey) the direction, relative to the start heading and of
     length s, in which the first arc ends: the first arc is its left turn from (1, 0).
     """
-    sh, ch, p = _lrl_middle(s)
+    sh, ch, p = _lrl_middle(vx, vy, s)
     # The first arc ends at the angle of -v conj(u_alpha) exp(-ih).
     zx = ca * vx + sa * vy
     zy = ca * vy - sa * vx
