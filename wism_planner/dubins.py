@@ -220,11 +220,15 @@ def _in_arc(ux, uy, wx, wy, sweep, vx, vy, slack):
 
     ``slack`` is |v| times the angle by which v may lie outside and still count.
     """
-    after_u = ux * vy - uy * vx >= -slack
-    before_w = vx * wy - vy * wx >= -slack
+    after_u = ux * vy - uy * vx
+    before_w = vx * wy - vy * wx
     # Up to a half-turn, v = -u passes both tests when w = u: v must face the bisector too.
-    ahead = vx * (ux + wx) + vy * (uy + wy) >= -slack
-    return (after_u & before_w & ahead) | ((sweep > math.pi) & (after_u | before_w))
+    ahead = vx * (ux + wx) + vy * (uy + wy)
+    # Past a half-turn either test suffices.  One comparison of a min and max (the
+    # booleans' logic would pass through integer registers).
+    within = min(min(after_u, before_w), ahead)
+    within = max(within, max(after_u, before_w)) if sweep > math.pi else within
+    return within >= -slack
 
 
 # The word formulas take the start and end headings relative to the chord as sines and
