@@ -182,6 +182,40 @@ def test_ccc_paths_bound_the_length_and_maneuvers_reach_the_end():
         starts.append(start)
         driven.append((arcs[0] + middle + arcs[1]) * r)
         ends.append(pose)
+    assert_no_longer_than_driven(starts, ends, driven, r)
+
+
+def test_csc_paths_bound_the_length_and_maneuvers_reach_the_end():
+    """
+    Driving CSC arcs, threshold arcs and straights included, ends where no maneuver is longer.
+
+    The scalar kernel evaluates LSR or RSL only where a lower bound from the straight
+    segment's side beats the shortest so far: a wrong bound (at a turn just short of a
+    full one, snapped to none) shows as a longer path than the batch kernel's.
+    """
+    rng = np.random.default_rng(12)
+    r = 1.3
+    straights = [0.0, 1e-12, 1e-9, 1e-6]
+    starts = []
+    driven = []
+    ends = []
+    for _ in range(3000):
+        start = (*rng.uniform(-3, 3, 2), rng.uniform(-4, 4))
+        first, last = rng.choice([-1, 1], 2)
+        arcs = [rng.choice(THRESHOLD_ARCS) if rng.random() < 0.4 else rng.uniform(0, 2 * math.pi)
+                for _ in range(2)]
+        straight = rng.choice(straights) if rng.random() < 0.2 else rng.uniform(0, 6)
+        pose = start
+        for steering, length in zip((first, 0, last), (arcs[0] * r, straight * r, arcs[1] * r)):
+            pose = drive(pose, steering, length, r)
+        starts.append(start)
+        driven.append((arcs[0] + straight + arcs[1]) * r)
+        ends.append(pose)
+    assert_no_longer_than_driven(starts, ends, driven, r)
+
+
+def assert_no_longer_than_driven(starts, ends, driven, r):
+    """Assert the maneuvers are no longer than driven paths and their segments reach the end."""
     batch = dubins_lengths(starts, ends, r)
     for start, end, length, batch_length in zip(starts, ends, driven, batch):
         shortest = dubins_length(start, end, r)

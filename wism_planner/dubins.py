@@ -50,6 +50,10 @@ _NOISE = 1e-14
 # LRL exists up to 4 radii between the left circles' centres: up to rounding noise, else an
 # LRL with a middle arc of pi (circles just touching) was lost to a longer word.
 _CCC_REACH = 4.0 + _NOISE
+# LSR exists from 2 radii between its circles' centres, p^2 = |a|^2 - 4 >= 0: down to
+# rounding noise, else an LSR with no straight (circles just touching) was lost to a
+# longer word.
+_CSC_REACH = -4.0 * _NOISE
 
 
 def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
@@ -252,7 +256,7 @@ def _lsl(sa, ca, sb, cb, m, d):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _lsr_straight(sa, ca, sb, cb, d):
-    """Return LSR's straight segment (p2, p, vx, vy): squared length (< 0: none), direction."""
+    """Return LSR's straight segment (p2, p, vx, vy): squared length, direction."""
     # (ax, ay) joins the left circle's centre to the right one's, |a|^2 = p^2 + 4; the
     # segment's direction is a turned by -atan2(-2, p), the product with p + 2i.
     ax = d + sa + sb
@@ -312,11 +316,12 @@ def _lrl_length(sa, ca, sb, cb, m, vx, vy, s):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _lrl_first_arc(t, outer):
-    """Return LRL's first arc ``t`` (rad) agreeing with the arc test on ``outer``, both arcs."""
-    # The arc test and the atan2 round differently within its slack: a first arc just past
-    # the outer arcs' sum ends there, one just short of a full turn is none.
-    return min(t, outer) if t <= 0.5 * (outer + TWO_PI) else 0.0
+def _first_arc(t, arcs):
+    """Return a CSC or CCC word's first arc ``t`` (rad) agreeing with the arc test on ``arcs``."""
+    # ``arcs`` is the sum of the outer arcs from the arc test.  It and the atan2 round
+    # differently within its slack: a first arc just past the sum ends there, one just
+    # short of a full turn is none.
+    return min(t, arcs) if t <= 0.5 * (arcs + TWO_PI) else 0.0
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -331,19 +336,19 @@ def _words(sa, ca, sb, cb, m, d):
     m_right = _mod2pi_near(-m)
     lsl_p, lsl_turn, lx, ly = _lsl(sa, ca, sb, cb, m, d)
     rsr_p, rsr_turn, rx, ry = _lsl(-sa, ca, -sb, cb, m_right, d)
-    lsl_t = min(_turn_to(ca, sa, lx, ly), lsl_turn)
-    rsr_t = min(_turn_to(ca, -sa, rx, ry), rsr_turn)
+    lsl_t = _first_arc(_turn_to(ca, sa, lx, ly), lsl_turn)
+    rsr_t = _first_arc(_turn_to(ca, -sa, rx, ry), rsr_turn)
     p2, lsr_p, vx, vy = _lsr_straight(sa, ca, sb, cb, d)
     lsr_t, lsr_q = _lsr_arcs(sa, ca, m, vx, vy)
-    lsr = lsr_t + lsr_p + lsr_q if p2 >= 0.0 else np.inf
+    lsr = lsr_t + lsr_p + lsr_q if p2 >= _CSC_REACH else np.inf
     p2, rsl_p, vx, vy = _lsr_straight(-sa, ca, -sb, cb, d)
     rsl_t, rsl_q = _lsr_arcs(-sa, ca, m_right, vx, vy)
-    rsl = rsl_t + rsl_p + rsl_q if p2 >= 0.0 else np.inf
+    rsl = rsl_t + rsl_p + rsl_q if p2 >= _CSC_REACH else np.inf
     lrl, lrl_p, ex, ey = _lrl_length(sa, ca, sb, cb, m, lx, ly, lsl_p)
-    lrl_t = _lrl_first_arc(_turn_angle(ey, ex), lrl - lrl_p)
+    lrl_t = _first_arc(_turn_angle(ey, ex), lrl - lrl_p)
     lrl = lrl if lsl_p <= _CCC_REACH else np.inf
     rlr, rlr_p, ex, ey = _lrl_length(-sa, ca, -sb, cb, m_right, rx, ry, rsr_p)
-    rlr_t = _lrl_first_arc(_turn_angle(ey, ex), rlr - rlr_p)
+    rlr_t = _first_arc(_turn_angle(ey, ex), rlr - rlr_p)
     rlr = rlr if rsr_p <= _CCC_REACH else np.inf
     return (lsl_p + lsl_turn, lsl_t, lsl_p, lsr, lsr_t, lsr_p, rsl, rsl_t, rsl_p,
             rsr_p + rsr_turn, rsr_t, rsr_p, rlr, rlr_t, rlr_p, lrl, lrl_t, lrl_p)
@@ -377,8 +382,8 @@ def _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best):
         return np.inf
     t, q = _lsr_arcs(sa, ca, m, vx, vy)
     t_right, q_right = _lsr_arcs(-sa, ca, m_right, wx, wy)
-    lsr = t + p + q if p2 >= 0.0 else np.inf
-    return min(lsr, t_right + p_right + q_right if p2_right >= 0.0 else np.inf)
+    lsr = t + p + q if p2 >= _CSC_REACH else np.inf
+    return min(lsr, t_right + p_right + q_right if p2_right >= _CSC_REACH else np.inf)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
