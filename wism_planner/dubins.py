@@ -256,20 +256,28 @@ def _lsl(sa, ca, sb, cb, m, d):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _lsr_straight(sa, ca, sb, cb, d):
-    """Return LSR's straight segment (p2, p, vx, vy): squared length, direction."""
+    """
+    Return LSR's straight segment (p2, p, wx, wy): squared length, direction.
+
+    LSR exists where p2 >= _CSC_REACH; the direction (wx, wy) is relative to the start
+    heading.
+    """
     # (ax, ay) joins the left circle's centre to the right one's, |a|^2 = p^2 + 4; the
-    # segment's direction is a turned by -atan2(-2, p), the product with p + 2i.
+    # segment's direction is a turned by -atan2(-2, p), the product with p + 2i.  Turned
+    # to the start heading's frame first, beside the square root: one product after it.
     ax = d + sa + sb
     ay = -ca - cb
+    bx = ax * ca + ay * sa
+    by = ay * ca - ax * sa
     p2 = ax * ax + ay * ay - 4.0
     p = math.sqrt(max(p2, 0.0))
-    return p2, p, ax * p - 2.0 * ay, ay * p + 2.0 * ax
+    return p2, p, bx * p - 2.0 * by, by * p + 2.0 * bx
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
-def _lsr_arcs(sa, ca, m, vx, vy):
-    """Return the arcs (t, q) of LSR given its straight segment's direction (vx, vy)."""
-    t = _turn_to(ca, sa, vx, vy)
+def _lsr_arcs(m, wx, wy):
+    """Return the arcs (t, q) of LSR given its straight segment's relative direction."""
+    t = _turn_angle(wy, wx)
     return t, _mod2pi_near(t - m)
 
 
@@ -339,10 +347,10 @@ def _words(sa, ca, sb, cb, m, d):
     lsl_t = _first_arc(_turn_to(ca, sa, lx, ly), lsl_turn)
     rsr_t = _first_arc(_turn_to(ca, -sa, rx, ry), rsr_turn)
     p2, lsr_p, vx, vy = _lsr_straight(sa, ca, sb, cb, d)
-    lsr_t, lsr_q = _lsr_arcs(sa, ca, m, vx, vy)
+    lsr_t, lsr_q = _lsr_arcs(m, vx, vy)
     lsr = lsr_t + lsr_p + lsr_q if p2 >= _CSC_REACH else np.inf
     p2, rsl_p, vx, vy = _lsr_straight(-sa, ca, -sb, cb, d)
-    rsl_t, rsl_q = _lsr_arcs(-sa, ca, m_right, vx, vy)
+    rsl_t, rsl_q = _lsr_arcs(m_right, vx, vy)
     rsl = rsl_t + rsl_p + rsl_q if p2 >= _CSC_REACH else np.inf
     lrl, lrl_p, ex, ey = _lrl_length(sa, ca, sb, cb, m, lx, ly, lsl_p)
     lrl_t = _first_arc(_turn_angle(ey, ex), lrl - lrl_p)
@@ -370,20 +378,46 @@ def _ccc_length(sa, ca, sb, cb, m, vx, vy, s):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _mixed_lower(p2, p, wy, near, far):
+    """Return a lower bound of LSR's length from its straight segment (inf: no LSR)."""
+    # t - q = m (mod 2*pi) with t, q in [0, 2*pi): t + q >= min(m, 2*pi - m), and when the
+    # segment turns more than a half-turn from the start heading (wy < 0), the max of both.
+    # |w| = p^2 + 4: a turn short of a full one by rounding noise is snapped to none (near).
+    half_turn = wy >= -2.0 * _LOOP_EPS * (p2 + 4.0)
+    return p + (near if half_turn else far) if p2 >= _CSC_REACH else np.inf
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _mixed_length(m, p, wx, wy):
+    """Return LSR's length from its straight segment (length p, relative direction w)."""
+    t, q = _lsr_arcs(m, wx, wy)
+    return t + p + q
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
 def _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best):
-    """Return min(LSR, RSL) when the lower bound of either beats ``best``, else inf."""
-    p2, p, vx, vy = _lsr_straight(sa, ca, sb, cb, d)
-    p2_right, p_right, wx, wy = _lsr_straight(-sa, ca, -sb, cb, d)
-    # A mixed word's arcs turn both ways, by t - q = m or -m_right: t + q >= min of both.
-    # One test for the pair: the two atan2 calls then overlap, and the branch mispredicts
-    # less often than one test per word (LSR passes 69 %, RSL 56 % on random pairs).
-    turn = min(m, m_right) - 4.0 * _LOOP_EPS
-    if min(p, p_right) + turn >= best:
-        return np.inf
-    t, q = _lsr_arcs(sa, ca, m, vx, vy)
-    t_right, q_right = _lsr_arcs(-sa, ca, m_right, wx, wy)
-    lsr = t + p + q if p2 >= _CSC_REACH else np.inf
-    return min(lsr, t_right + p_right + q_right if p2_right >= _CSC_REACH else np.inf)
+    """Return min(best, LSR, RSL), evaluating a word only when its lower bound beats best."""
+    p2, p, wx, wy = _lsr_straight(sa, ca, sb, cb, d)
+    p2_right, p_right, vx, vy = _lsr_straight(-sa, ca, -sb, cb, d)
+    near = min(m, m_right) - 4.0 * _LOOP_EPS
+    far = max(m, m_right) - 4.0 * _LOOP_EPS
+    lower = _mixed_lower(p2, p, wy, near, far)
+    lower_right = _mixed_lower(p2_right, p_right, vy, near, far)
+    # The word of the smaller bound is evaluated without a branch (a test of the bounds
+    # against best would mispredict on a third of random pairs, each costing the
+    # dependency chain up to it), chosen by exact products with 1 and 0 (selects on one
+    # condition become a branch).  Its length is at least its bound: the max is the
+    # length, or inf when neither word exists.
+    f = 1.0 if lower <= lower_right else 0.0
+    g = 1.0 - f
+    length = _mixed_length(f * m + g * m_right, f * p + g * p_right,
+                           f * wx + g * vx, f * wy + g * vy)
+    best = min(best, max(length, min(lower, lower_right)))
+    # The other word beats it in 2.5 % of random pairs.
+    if max(lower, lower_right) >= best:
+        return best
+    return min(best, _mixed_length(g * m + f * m_right, g * p + f * p_right,
+                                   g * wx + f * vx, g * wy + f * vy))
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
@@ -391,15 +425,15 @@ def shortest_length(sa, ca, sb, cb, m, d):
     """
     Length of the shortest word for unit radius, for scalar callers.
 
-    The words of :func:`_words`, but LSR and RSL are evaluated only when a lower bound of
-    their lengths beats LSL and RSR (which need no atan2), LRL and RLR only where they
-    exist (one atan2 each, for the middle arc).
+    The words of :func:`_words`, but of LSR and RSL only the one of the smaller lower
+    bound is evaluated, the other where its bound beats the shortest so far (one atan2
+    each), and LRL and RLR only where they exist (half an atan2 each, the middle arc).
     """
     m_right = _mod2pi_near(-m)
     lsl_p, lsl_turn, lx, ly = _lsl(sa, ca, sb, cb, m, d)
     rsr_p, rsr_turn, rx, ry = _lsl(-sa, ca, -sb, cb, m_right, d)
     best = min(lsl_p + lsl_turn, rsr_p + rsr_turn)
-    best = min(best, _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best))
+    best = _mixed_lengths(sa, ca, sb, cb, m, m_right, d, best)
     best = min(best, _ccc_length(sa, ca, sb, cb, m, lx, ly, lsl_p))
     return min(best, _ccc_length(-sa, ca, -sb, cb, m_right, rx, ry, rsr_p))
 
