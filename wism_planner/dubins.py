@@ -62,12 +62,13 @@ def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
 
     LLVM vectorises a loop only when no call is left in its body: batch_lengths gets
     the words, dubins_lengths_kernel the relative frame.  dubins_length_kernel gets the
-    relative frame too (its tuple, returned through memory, cost 3 ns a call).  Everywhere
-    else a plain call compiles in a fraction of the time (an inlined copy of the words
-    costs about 4 s).
+    relative frame too (its tuple, returned through memory, cost 3 ns a call), and
+    shortest_length its words (a call to LRL cost 3 ns).  Everywhere else a plain call
+    compiles in a fraction of the time (an inlined copy of the words costs about 4 s).
     """
     return caller_info.func_id.func_name in ('batch_lengths', 'dubins_lengths_kernel',
-                                             'dubins_length_kernel')
+                                             'dubins_length_kernel', 'shortest_length',
+                                             '_ccc_length')
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
