@@ -202,14 +202,21 @@ def _reduced_sincos(x):
     return s, c, int(k) & 3
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline='always')
+def _quarter_turns(x, y, quadrant):
+    """Return (x, y) turned by ``quadrant`` quarter turns: i^quadrant (x + iy), by selects."""
+    odd = (quadrant & 1) != 0
+    x1 = -y if odd else x
+    y1 = x if odd else y
+    flip = (quadrant & 2) != 0
+    return (-x1 if flip else x1), (-y1 if flip else y1)
+
+
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
 def _sincos(x):
     s, c, quadrant = _reduced_sincos(x)
-    odd = (quadrant & 1) != 0
-    s1 = c if odd else s
-    c1 = -s if odd else c
-    flip = (quadrant & 2) != 0
-    return (-s1 if flip else s1), (-c1 if flip else c1)
+    c1, s1 = _quarter_turns(c, s, quadrant)
+    return s1, c1
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
@@ -478,12 +485,7 @@ def relative_sincos(theta, ux, uy):
     s, c, quadrant = _reduced_sincos(theta)
     # exp(i theta) conj(u) = exp(i r) g with g = i^quadrant conj(u): g's selects run beside
     # the polynomials, one product after them.
-    odd = (quadrant & 1) != 0
-    gx = uy if odd else ux
-    gy = ux if odd else -uy
-    flip = (quadrant & 2) != 0
-    gx = -gx if flip else gx
-    gy = -gy if flip else gy
+    gx, gy = _quarter_turns(ux, -uy, quadrant)
     return s * gx + c * gy, c * gx - s * gy
 
 
