@@ -67,8 +67,7 @@ def _in_batch_kernel(expr, caller_info, callee_info) -> bool:
     compiles in a fraction of the time (an inlined copy of the words costs about 4 s).
     """
     return caller_info.func_id.func_name in ('batch_lengths', 'dubins_lengths_kernel',
-                                             'dubins_length_kernel', 'shortest_length',
-                                             '_ccc_length')
+                                             'dubins_length_kernel', 'shortest_length')
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA, inline=_in_batch_kernel)
