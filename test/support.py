@@ -72,12 +72,15 @@ def leg_lengths(points, sequence, headings, turning_radius=1.0, closed=True) -> 
             for i in (range(n) if closed else range(n - 1))]
 
 
-def dense_optimum(points, sequence, turning_radius, k, closed=True):
+def dense_optimum(points, sequence, turning_radius, k, closed=True, intervals=None):
     """
     Return the best tour over k uniform headings per location (numpy DP, not IRIS).
 
     A feasible tour's length, so at least the DTP's optimum, and it converges to that
     optimum as k grows; ``closed=False`` omits the closing leg (free end headings).
+    ``intervals`` (n, 2) rows (low, width) per point (``points`` order) restrict each
+    location's headings to k samples of its interval, its bounds included (width 0: the
+    one heading).
     """
     import numpy as np
 
@@ -85,14 +88,23 @@ def dense_optimum(points, sequence, turning_radius, k, closed=True):
 
     ordered = np.asarray(points, dtype=float)[sequence]
     n = len(ordered)
-    headings = np.arange(k) * (2 * np.pi / k)
-    h1, h2 = (g.ravel() for g in np.meshgrid(headings, headings, indexing='ij'))
+    full = np.arange(k) * (2 * np.pi / k)
+    if intervals is None:
+        samples = [full] * n
+    else:
+        bounds = np.asarray(intervals, dtype=float)[sequence]
+        samples = [full if width >= 2 * np.pi else low + width * np.linspace(0.0, 1.0, k)
+                   for low, width in bounds]
     weights = []
     for i in range(n if closed else n - 1):
         a, b = ordered[i], ordered[(i + 1) % n]
+        h1, h2 = (g.ravel() for g in np.meshgrid(samples[i], samples[(i + 1) % n],
+                                                 indexing='ij'))
         starts = np.column_stack([np.full(k * k, a[0]), np.full(k * k, a[1]), h1])
         ends = np.column_stack([np.full(k * k, b[0]), np.full(k * k, b[1]), h2])
         weights.append(dubins_lengths(starts, ends, turning_radius).reshape(k, k))
+    if not weights:
+        return 0.0
     # cost[s, j]: best walk from heading s at location 0 to heading j at the current one.
     cost = weights[0].copy()
     for w in weights[1:-1] if closed else weights[1:]:

@@ -40,7 +40,8 @@ from .dubins import (_atan2, _mod2pi, _sincos, _wrap_pi, batch_lengths, check_tu
                      chord_frame, chord_length, dubins_length_kernel, relative_sincos,
                      sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
-from .validation import check_options, check_points, check_sequence, Interval, option
+from .validation import (check_heading_intervals, check_options, check_points, check_sequence,
+                         Interval, option)
 
 # An interval counts as at the resolution when its width is within this factor of it.
 _WIDTH_SLACK = 1.0 + 1e-9
@@ -140,17 +141,47 @@ def _relayout(old, old_offsets, old_rows, new_offsets, new_rows, counts, closed)
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _new_state(n, closed):
+def clamp_heading(h, low, width):
+    """Return ``h`` if it lies in the interval (``low``, ``width``), else its nearer bound."""
+    if width >= TWO_PI:
+        return h
+    d = _mod2pi(h - low)
+    if d <= width:
+        return h
+    return low + width if d - width < TWO_PI - d else low
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def clamp_headings(headings, bounds):
+    """Return ``headings`` moved into their intervals ``bounds`` (n, 2), in [0, 2 pi)."""
+    out = np.empty(headings.shape[0])
+    for i in range(headings.shape[0]):
+        out[i] = _mod2pi(clamp_heading(headings[i], bounds[i, 0], bounds[i, 1]))
+    return out
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def free_intervals(n):
+    """Return (n, 2) heading intervals (low, width) that leave every heading free."""
+    bounds = np.zeros((n, 2))
+    bounds[:, 1] = TWO_PI
+    return bounds
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _new_state(n, closed, bounds):
     """
     Return IRIS's first state (starts, widths, dirty, counts, rows, offsets, edges, choice).
 
-    Every location holds one full-circle interval, dirty, with room for _INITIAL_ROWS.
+    Every location holds one interval, its allowed headings ``bounds[i]`` (low, width),
+    dirty, with room for _INITIAL_ROWS.
     """
     rows = np.full(n, _INITIAL_ROWS, dtype=np.int64)
     counts = np.ones(n, dtype=np.int64)
     starts = np.zeros((n, _INITIAL_ROWS))
     widths = np.zeros((n, _INITIAL_ROWS))
-    widths[:, 0] = TWO_PI
+    starts[:, 0] = bounds[:, 0]
+    widths[:, 0] = bounds[:, 1]
     dirty = np.zeros((n, _INITIAL_ROWS), dtype=np.bool_)
     dirty[:, 0] = True
     offsets = _block_offsets(rows, closed)
@@ -316,9 +347,8 @@ def _split_selected(starts, widths, counts, dirty, choice, min_width, closed):
     n_split = 0
     for i in range(n):
         if not closed and (i == 0 or i == n - 1):
-            # An open end keeps its one full-circle interval: the DIP of an edge whose
-            # end heading is free over the whole circle is exact, so splitting it cannot
-            # tighten the bound.
+            # An open end keeps its one interval: it has one edge, whose DIP is already
+            # exact over the end's headings, so splitting it cannot tighten the bound.
             continue
         a = choice[i]
         if widths[i, a] > min_width * _WIDTH_SLACK:
@@ -439,8 +469,12 @@ def _tour_length(points, headings, closed):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _polish(points, headings, closed, step):
-    """Hill-climb each heading against its two legs with a shrinking step (LIO idea)."""
+def _polish(points, headings, closed, step, bounds):
+    """
+    Hill-climb each heading against its two legs with a shrinking step (LIO idea).
+
+    Headings stay in their intervals ``bounds`` (low, width); fixed ones do not move.
+    """
     n = points.shape[0]
     # Per leg i (i to i + 1) its chord frame and length, kept current as headings move;
     # per heading its sine and cosine.
@@ -464,13 +498,16 @@ def _polish(points, headings, closed, step):
             improved = False
             sweeps += 1
             for i in range(n):
+                if bounds[i, 1] <= 0.0:
+                    continue
                 p = (i - 1) % n
                 k = (i + 1) % n
                 has_prev = closed or i > 0
                 has_next = closed or i < n - 1
                 current = (legs[p] if has_prev else 0.0) + (legs[i] if has_next else 0.0)
                 for direction in (1.0, -1.0):
-                    trial = headings[i] + direction * step
+                    trial = clamp_heading(headings[i] + direction * step, bounds[i, 0],
+                                          bounds[i, 1])
                     s, c = _sincos(trial)
                     before = chord_length(frames[p, 0], frames[p, 1], frames[p, 2], sines[p],
                                           cosines[p], headings[p], s, c, trial) \
@@ -510,13 +547,14 @@ def _lower_bound_headings(points, starts, widths, choice, closed, out_heads):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _upper_bound_candidates(points, starts, widths, counts, choice, closed, incumbent,
-                            candidates):
+                            bounds, candidates):
     """
     Fill ``candidates`` (n, m) with each location's upper-bound headings; return counts.
 
     Per location: its interval bounds and midpoints, the lower bound's arrival and
     departure headings, the three leg headings and, if ``incumbent`` has a row per
-    location, the incumbent's heading.  An end of an open sequence has one leg
+    location, the incumbent's heading (leg and incumbent headings moved into the
+    location's interval ``bounds[i]``).  An end of an open sequence has one leg
     heading, and the lower bound's heading on its missing side is an interval bound:
     the repeats are left out (a repeat comes after its first, so the walk picks the
     same headings).
@@ -543,10 +581,10 @@ def _upper_bound_candidates(points, starts, widths, counts, choice, closed, incu
             candidates[i, c] = lb_heads[i, 1]
             c += 1
         for j in range(1 if first or last else 3):
-            candidates[i, c] = legs[i, j]
+            candidates[i, c] = clamp_heading(legs[i, j], bounds[i, 0], bounds[i, 1])
             c += 1
         if has_incumbent:
-            candidates[i, c] = incumbent[i]
+            candidates[i, c] = clamp_heading(incumbent[i], bounds[i, 0], bounds[i, 1])
             c += 1
         n_candidates[i] = c
     return n_candidates
@@ -562,7 +600,7 @@ def _picked_headings(candidates, choice):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _upper_bound(points, starts, widths, counts, choice, closed, incumbent):
+def _upper_bound(points, starts, widths, counts, choice, closed, incumbent, bounds):
     """
     Return (cost, headings) of the best tour over the upper-bound candidates, polished.
 
@@ -574,14 +612,14 @@ def _upper_bound(points, starts, widths, counts, choice, closed, incumbent):
     has_incumbent = incumbent.shape[0] == n
     candidates = np.zeros((n, 2 * counts.max() + _FIXED_CANDIDATES + has_incumbent))
     n_candidates = _upper_bound_candidates(points, starts, widths, counts, choice, closed,
-                                           incumbent, candidates)
+                                           incumbent, bounds, candidates)
     offsets = _block_offsets(n_candidates, closed)
     weights = np.empty(offsets[-1])
     _dubins_matrix(points, candidates, n_candidates, closed, weights, offsets)
     pick = np.zeros(n, dtype=np.int64)
     _shortest_walk(weights, offsets, n_candidates, n_candidates, closed, pick)
     headings = _picked_headings(candidates, pick)
-    cost = _polish(points, headings, closed, TWO_PI / max(counts.max(), 4))
+    cost = _polish(points, headings, closed, TWO_PI / max(counts.max(), 4), bounds)
     return cost, headings
 
 
@@ -603,13 +641,16 @@ class IrisParameters:
 _TIME_LIMIT = Interval(float, 0.0, open_low=True, optional=True)
 
 
-def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit):
+def _validate(points, sequence, turning_radius, k_max, gap_tolerance, time_limit,
+              heading_intervals):
     pts = check_points(points)
     seq = check_sequence(sequence, pts.shape[0])
     r = check_turning_radius(turning_radius)
     parameters = IrisParameters(k_max=k_max, gap_tolerance=gap_tolerance)
     _TIME_LIMIT.check(time_limit, 'time_limit')
-    return pts, seq, r, parameters
+    bounds = free_intervals(len(seq)) if heading_intervals is None else \
+        np.ascontiguousarray(check_heading_intervals(heading_intervals, pts.shape[0])[seq])
+    return pts, seq, r, parameters, bounds
 
 
 class _IrisState:
@@ -621,11 +662,12 @@ class _IrisState:
     they are, not n times the busiest location's square.
     """
 
-    def __init__(self, points, closed):
+    def __init__(self, points, closed, bounds):
         self.points = points
         self.closed = closed
+        self.bounds = bounds
         (self.starts, self.widths, self.dirty, self.counts, self.rows, self.offsets,
-         self.edges, self.choice) = _new_state(points.shape[0], closed)
+         self.edges, self.choice) = _new_state(points.shape[0], closed, bounds)
 
     def _grow(self):
         """Double the room of every full location (and the interval arrays if needed)."""
@@ -671,7 +713,7 @@ class _IrisState:
                                + (incumbent.shape[0] == n)))
         n_candidates = _upper_bound_candidates(self.points, self.starts, self.widths,
                                                self.counts, self.choice, self.closed,
-                                               incumbent, candidates)
+                                               incumbent, self.bounds, candidates)
         offsets = _block_offsets(n_candidates, self.closed)
         weights = np.empty(offsets[-1])
         _dubins_matrix(self.points, candidates, n_candidates, self.closed, weights, offsets)
@@ -679,7 +721,7 @@ class _IrisState:
         _shortest_walk(weights, offsets, n_candidates, n_candidates, self.closed, pick)
         headings = _picked_headings(candidates, pick)
         cost = _polish(self.points, headings, self.closed,
-                       TWO_PI / max(int(self.counts.max()), 4))
+                       TWO_PI / max(int(self.counts.max()), 4), self.bounds)
         return cost, headings
 
 
@@ -693,17 +735,18 @@ def relative_gap(cost: float, lower: float) -> float:
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def iris_kernel(points, closed, k_max, gap_tolerance, incumbent):
+def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds):
     """
     IRIS without a clock (unit radius): refine until the gap or ``k_max``, all in numba.
 
     The loop of :func:`solve_dtp` without its time checks, on the same kernels;
-    ``incumbent`` holds the headings of a known tour or is empty.  Returns (cost,
+    ``incumbent`` holds the headings of a known tour (inside ``bounds``) or is empty;
+    ``bounds`` (n, 2) the allowed headings (low, width) of each location.  Returns (cost,
     lower bound, headings, intervals, max intervals, resolution, iterations, and
     whether it stopped on the gap).
     """
     n = points.shape[0]
-    starts, widths, dirty, counts, rows, offsets, edges, choice = _new_state(n, closed)
+    starts, widths, dirty, counts, rows, offsets, edges, choice = _new_state(n, closed, bounds)
     best = incumbent.copy()
     best_cost = _tour_length(points, best, closed) if best.shape[0] == n else np.inf
     lower = 0.0
@@ -720,7 +763,8 @@ def iris_kernel(points, closed, k_max, gap_tolerance, incumbent):
             if _split_selected(starts, widths, counts, dirty, choice, TWO_PI / resolution,
                                closed) == 0:
                 break
-        cost, headings = _upper_bound(points, starts, widths, counts, choice, closed, best)
+        cost, headings = _upper_bound(points, starts, widths, counts, choice, closed, best,
+                                      bounds)
         if cost < best_cost:
             best_cost = cost
             best = headings
@@ -738,7 +782,7 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
               k_max: int = IrisParameters.k_max,
               gap_tolerance: float = IrisParameters.gap_tolerance,
               time_limit: float | None = None, should_stop=None,
-              initial_headings=None) -> DTPSolution:
+              initial_headings=None, heading_intervals=None) -> DTPSolution:
     """
     Find headings for visiting ``points`` in the order ``sequence`` (IRIS).
 
@@ -754,20 +798,25 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         the time limit.  Without it and without ``time_limit`` the run is one numba
         call (:func:`iris_kernel`), with the same result.
     :param initial_headings: headings (rad, sequence order) of a known tour: the
-        result is never longer than it.
+        result is never longer than it (headings outside their intervals are moved to
+        the nearer bound first).
+    :param heading_intervals: (n, 2) allowed headings per point (``points`` order, not
+        sequence order) as (low, width) radians counter-clockwise from low: width 0
+        fixes the heading, 2 pi or more leaves it free; None: all free.  The result's
+        headings lie in their intervals and the lower bound holds for them.
     :return: the best feasible headings found, with a lower bound.
     :raises ValueError: on non-finite points, a sequence that is not a permutation of
         range(n) or an invalid parameter.
     """
     t0 = time.perf_counter()
-    pts, seq, r, parameters = _validate(points, sequence, turning_radius, k_max, gap_tolerance,
-                                        time_limit)
+    pts, seq, r, parameters, bounds = _validate(points, sequence, turning_radius, k_max,
+                                                gap_tolerance, time_limit, heading_intervals)
     k_max, gap_tolerance = parameters.k_max, parameters.gap_tolerance
     deadline = None if time_limit is None else t0 + float(time_limit)
     n = pts.shape[0]
     closed = bool(closed)
     if n == 1:
-        return _solution(seq, np.zeros(1), 0.0, 0.0, closed, r, 1, 1, 1, 0, t0,
+        return _solution(seq, bounds[:, 0] % TWO_PI, 0.0, 0.0, closed, r, 1, 1, 1, 0, t0,
                          StopReason.EXACT)
     unit = np.ascontiguousarray(pts[seq] / r)
     best_headings = None
@@ -776,16 +825,17 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         if best_headings.shape != (n,) or not np.all(np.isfinite(best_headings)):
             raise ValueError(f'initial_headings must hold {n} finite headings; got shape '
                              f'{best_headings.shape}')
+        best_headings = clamp_headings(best_headings, bounds)
     if time_limit is None and should_stop is None:
         incumbent = _NO_HEADINGS if best_headings is None else best_headings
         cost, lower, headings, intervals, max_intervals, resolution, iterations, on_gap = \
-            iris_kernel(unit, closed, int(k_max), float(gap_tolerance), incumbent)
+            iris_kernel(unit, closed, int(k_max), float(gap_tolerance), incumbent, bounds)
         return _solution(seq, headings, cost * r, min(lower, cost) * r, closed, r, intervals,
                          max_intervals, resolution, iterations, t0,
                          StopReason.GAP if on_gap else StopReason.K_MAX)
     lower = 0.0
     best_cost = np.inf if best_headings is None else _tour_length(unit, best_headings, closed)
-    state = _IrisState(unit, closed)
+    state = _IrisState(unit, closed, bounds)
     iterations = 0
     seconds_per_unit = _UPPER_BOUND_SECONDS_PER_UNIT
     # The rate grows with the intervals (cache misses): the last growth is assumed again.

@@ -24,6 +24,7 @@ parameters, the CLI's flags and the tests read the same declarations.
 """
 
 from dataclasses import dataclass, field, fields
+import math
 from numbers import Integral, Real
 
 import numpy as np
@@ -204,3 +205,43 @@ def check_sequence(sequence, n: int) -> np.ndarray:
     if not np.array_equal(np.sort(seq), np.arange(n)):
         raise ValueError(f'sequence must be a permutation of range({n})')
     return seq
+
+
+def check_heading_intervals(intervals, n: int, name: str = 'heading_intervals') -> np.ndarray:
+    """
+    Return ``intervals`` as an (n, 2) array of (low in [0, 2 pi), width in [0, 2 pi]).
+
+    Each row is (low, width) in radians, counter-clockwise from low; a width of 2 pi
+    or more leaves the heading free (stored as 2 pi).  ValueError naming ``name`` on
+    a wrong shape, a non-finite entry or a negative width.
+    """
+    values = np.asarray(intervals, dtype=np.float64)
+    if values.shape != (n, 2):
+        raise ValueError(f'{name} must be an ({n}, 2) array of (low, width) radians; got '
+                         f'shape {values.shape}')
+    finite = np.all(np.isfinite(values), axis=1)
+    if not np.all(finite):
+        bad = int(np.flatnonzero(~finite)[0])
+        raise ValueError(f'{name} must be finite; row {bad} is {values[bad].tolist()}')
+    negative = values[:, 1] < 0.0
+    if np.any(negative):
+        bad = int(np.flatnonzero(negative)[0])
+        raise ValueError(f'{name} widths must be >= 0; row {bad} is {values[bad].tolist()}')
+    return np.column_stack([np.mod(values[:, 0], 2.0 * math.pi),
+                            np.minimum(values[:, 1], 2.0 * math.pi)])
+
+
+def check_pose(pose, name: str) -> tuple:
+    """Return ``pose`` as a tuple (x, y, heading) of finite floats; ValueError naming ``name``."""
+    try:
+        values = tuple(float(v) for v in pose)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name} must be a pose (x, y, heading); got {pose!r}') from None
+    if len(values) != 3:
+        raise ValueError(f'{name} must be a pose (x, y, heading); got {len(values)} values')
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f'{name} must be finite; got {values}')
+    if max(abs(values[0]), abs(values[1])) >= MAX_COORDINATE:
+        raise ValueError(f'{name} must lie within {MAX_COORDINATE:g} m of the origin; got '
+                         f'{values}')
+    return values

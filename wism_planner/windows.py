@@ -30,7 +30,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .dtp import iris_kernel, IrisParameters
+from .dtp import free_intervals, iris_kernel, IrisParameters
 from .dubins import check_turning_radius
 from .threads import ThreadTeam
 from .validation import check_integer, check_points, check_sequence
@@ -165,7 +165,8 @@ def lookup(keys, values, stats, key):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _open_iris(window, k_max, gap_tolerance):
     """Open-DTP cost + 1j * its lower bound of ``window`` (unit radius), by IRIS."""
-    cost, lower = iris_kernel(window, False, k_max, gap_tolerance, _NO_HEADINGS)[:2]
+    cost, lower = iris_kernel(window, False, k_max, gap_tolerance, _NO_HEADINGS,
+                              free_intervals(window.shape[0]))[:2]
     return complex(cost, min(lower, cost))
 
 
