@@ -45,6 +45,7 @@ budget: the EA stops early enough for the final IRIS to finish within it.
 """
 
 from dataclasses import dataclass, field, fields, replace
+import itertools
 import math
 import os
 import time
@@ -53,15 +54,16 @@ import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline, StopReason
-from .dtp import IrisParameters, leg_heading_tour, relative_gap, solve_dtp, tour_poses
-from .dubins import check_turning_radius
+from .dtp import IrisParameters, leg_heading_tour, relative_gap, solve_dtp
+from .dubins import dubins_lengths
 from .ea import check_seed, EAParameters, evolve, random_population
-from .etsp import euclidean_tour, start_at_zero, start_etsp
+from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
+from .problem import Problem
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .threads import ThreadTeam
-from .validation import (check_options, check_points, check_positive_number, Flag, Interval,
+from .validation import (check_options, check_positive_number, Flag, Interval,
                          option)
 from .windows import WindowedIris
 
@@ -296,6 +298,8 @@ _MEMETIC_ROUND_SECONDS = 0.5
 # The EA keeps at least this many seconds per target of the search before the local
 # search's share applies (in short budgets the EA gains more per second: n = 500, 1 s).
 _EA_MIN_SECONDS_PER_TARGET = 2e-3
+# Fixed headings: the asymmetric Dubins matrix is built for at most this many targets.
+_ATSP_MAX_TARGETS = 2000
 # awism-ea leaves LKH out when the search has less than this many seconds per target:
 # LKH could not finish (with Delaunay candidates it takes about 1 ms per target).
 _LKH_SECONDS_PER_TARGET = 5e-4
@@ -304,11 +308,15 @@ _LKH_SECONDS_PER_TARGET = 5e-4
 @dataclass(frozen=True)
 class Tour:
     """
-    A planned closed Dubins tour through all targets.
+    A planned Dubins path through all targets: a closed tour, or the vehicle's path.
 
-    ``sequence`` lists input indices, starting at 0; ``headings[i]`` (rad, [0, 2pi))
-    is the heading at ``points[sequence[i]]``.  ``cost`` is the tour's length in
-    metres and ``lower_bound`` a proven lower bound on the best tour for this
+    ``sequence`` lists input indices in visiting order (a closed tour without a start
+    pose starts at 0); ``headings[i]`` (rad, [0, 2pi)) is the heading at
+    ``points[sequence[i]]``, inside its heading interval.  ``start`` (a pose or None),
+    ``end`` (``'closed'``, ``'open'`` or a pose) and ``heading_intervals`` are the
+    problem's (:mod:`~wism_planner.problem`).  ``cost`` is the length in metres of
+    the whole path, the legs from the start pose and to the end pose included, and
+    ``lower_bound`` a proven lower bound on the best path for this
     sequence (NaN where the method gives none); ``estimate`` is the best surrogate
     (or fitness) value of the EA, NaN for the other methods.  Duplicated targets are
     visited together; ``merged`` lists (duplicate, kept) index pairs; ``history`` the
@@ -343,13 +351,22 @@ class Tour:
     search_stop_reason: StopReason | None = None
     final_stop_reason: StopReason | None = None
     history: tuple = ()
+    start: tuple | None = None
+    end: object = 'closed'
+    heading_intervals: np.ndarray | None = None
+
+    def problem(self) -> Problem:
+        """Return the problem this tour solves (every input target)."""
+        return Problem(self.points, self.turning_radius, self.start, self.end,
+                       self.heading_intervals)
 
     def sample(self, step: float) -> np.ndarray:
         """
-        Poses (x, y, yaw) every ``step`` metres along the closed tour.
+        Poses (x, y, yaw) every ``step`` metres along the path.
 
-        The first and last rows are the first target; every target is a row, exactly
-        (``step`` inf: nothing else).
+        The first row is the start pose (else the first target), the last the end pose,
+        the last target (``'open'``) or the first row again (``'closed'``); every
+        target and pose is a row, exactly (``step`` inf: nothing else).
         Yaw is wrapped to [-pi, pi) (``headings`` keep [0, 2 pi)).
         """
         step = float(step)
@@ -358,7 +375,7 @@ class Tour:
         if not math.isfinite(step):
             # The targets alone (and the first again), as path_step's inf asks.
             step = 2.0 * max(self.cost, 1.0)
-        return tour_poses(self.points, self.sequence, self.headings, self.turning_radius, step)
+        return self.problem().sample(self.sequence, self.headings, step)
 
     def path_step(self, step: float, max_poses: int) -> float:
         """
@@ -367,10 +384,11 @@ class Tour:
         Each leg gives at most ceil(length / step) + 1 poses.  Returns inf when the
         targets alone exceed ``max_poses`` (then ``sample(inf)`` gives just them).
         """
-        needed = self.cost / step + 2 * len(self.sequence)
+        legs = len(self.sequence) + 2
+        needed = self.cost / step + 2 * legs
         if needed <= max_poses:
             return step
-        room = max_poses - 2 * len(self.sequence)
+        room = max_poses - 2 * legs
         return self.cost / room if room > 0 else math.inf
 
     def summary(self) -> str:
@@ -401,26 +419,39 @@ class Tour:
             'merged': [list(pair) for pair in self.merged],
             'warnings': list(self.warnings),
             'history': [list(step) for step in self.history],
+            'start': None if self.start is None else list(self.start),
+            'end': self.end if isinstance(self.end, str) else list(self.end),
+            'heading_intervals': None if self.heading_intervals is None else
+            self.heading_intervals.tolist(),
         }
         if step is not None:
             record['path'] = self.sample(step).tolist()
         return record
 
 
-def _merge_duplicates(points):
-    """Return unique points (first occurrences, input order) and (duplicate, kept) pairs."""
-    _, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+def _merge_duplicates(points, intervals=None):
+    """
+    Return unique targets (first occurrences, input order) and (duplicate, kept) pairs.
+
+    Targets are duplicates when their points and heading intervals are equal.
+    """
+    rows = points if intervals is None else np.column_stack([points, intervals])
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
     kept_of = first[np.ravel(inverse)]
     merged = tuple((int(i), int(kept_of[i])) for i in np.flatnonzero(kept_of != np.arange(
         len(points))))
     return np.sort(first), merged
 
 
-def _expand(sequence, headings, keep, merged):
-    """Map a tour over unique points back to input indices, duplicates after their twin."""
+def _expand(sequence, headings, keep, merged, rotate=True):
+    """
+    Map a tour over unique points back to input indices, duplicates after their twin.
+
+    ``rotate``: a closed tour without a start pose is rotated to start at target 0.
+    """
     if not merged:
         full_sequence = np.asarray(keep, dtype=np.int64)[sequence]
-        start = int(np.flatnonzero(full_sequence == 0)[0])
+        start = int(np.flatnonzero(full_sequence == 0)[0]) if rotate else 0
         return (np.roll(full_sequence, -start),
                 np.roll(np.asarray(headings, dtype=np.float64), -start))
     followers = {}
@@ -433,7 +464,7 @@ def _expand(sequence, headings, keep, merged):
         for member in (original, *followers.get(original, ())):
             full_sequence.append(member)
             full_headings.append(heading)
-    start = full_sequence.index(0)
+    start = full_sequence.index(0) if rotate else 0
     return (np.roll(np.array(full_sequence, dtype=np.int64), -start),
             np.roll(np.array(full_headings, dtype=np.float64), -start))
 
@@ -464,12 +495,20 @@ class PlanProgress:
 TICK_SECONDS = 0.1
 
 
-def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
-              method: str = DEFAULT_METHOD, seed=None,
+def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=None,
+              end='closed', heading_intervals=None, method: str = DEFAULT_METHOD, seed=None,
               parameters: PlanParameters | None = None, on_progress=None, should_stop=None,
               **options) -> Tour:
     """
-    Plan a short closed Dubins tour through ``points`` within ``time_limit`` seconds.
+    Plan a short Dubins path through ``points`` within ``time_limit`` seconds.
+
+    By default a closed tour (the paper's problem); with ``start``, ``end`` and
+    ``heading_intervals`` the path of a vehicle (:mod:`~wism_planner.problem`).  Every
+    method searches visiting orders as closed tours; each order it finds is made a path
+    by its best cut and direction (and the start pose inserted), whose headings IRIS
+    finds over the whole path, poses and intervals included.  With every heading fixed
+    (width 0) the problem is an asymmetric TSP on Dubins lengths: LKH solves it (any
+    method).
 
     Every method first holds an incumbent within milliseconds (our Euclidean tour with
     quick headings); what follows only replaces it by a shorter true-length tour, so
@@ -482,6 +521,13 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
         (an anytime search has no natural end, unlike ``solve_dtp``, whose optional
         limit only cuts a refinement that ends at ``k_max``).
     :param turning_radius: minimum turning radius in metres.
+    :param start: None, or the vehicle's pose (x, y, heading rad) where the path begins.
+    :param end: ``'closed'`` (back to the start pose with its heading; without one, a
+        closed tour), ``'open'`` (ends at the last target, any heading) or a pose
+        (x, y, heading) where the path ends.
+    :param heading_intervals: None, or (n, 2) rows (low, width) of allowed headings
+        per target in radians, counter-clockwise from low: width 0 fixes the heading,
+        2 pi or more leaves it free.
     :param method: one of :data:`METHODS`.
     :param seed: int for reproducible runs, None for fresh randomness.
     :param parameters: a :class:`PlanParameters` (None: the defaults); ``options``
@@ -494,37 +540,39 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0,
         ``population_size=50``: only those ``method`` reads
         (:func:`method_options`) are accepted.
     :raises ValueError: on empty or non-finite points (naming the index), unknown
-        methods or options and invalid values.
+        methods or options and invalid values (naming the argument: a start pose with
+        NaN, an interval with a negative width, an unknown end).
     """
     t0 = time.perf_counter()
-    pts = check_points(points)
-    r = check_turning_radius(turning_radius)
+    problem = Problem(points, turning_radius, start, end, heading_intervals)
     limit = check_positive_number(time_limit, 'time_limit')
     parameters = check_plan_options(method, parameters, options)
     seed = check_seed(seed)
-    keep, merged = _merge_duplicates(pts)
+    keep, merged = _merge_duplicates(problem.points, problem.heading_intervals)
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
-    run = _Run(pts[keep], r, limit, should_stop, t0,
+    run = _Run(problem.subset(keep), limit, should_stop, t0,
                None if method in ('aa', 'sa') else on_progress, parameters, method)
     try:
         run.solve(method, seed)
     finally:
         run.close()
-    full_sequence, full_headings = _expand(run.sequence, run.headings, keep, merged)
+    sequence, headings, cost, lower_bound = run.result()
+    full_sequence, full_headings = _expand(sequence, headings, keep, merged,
+                                           rotate=problem.closed and problem.start is None)
     for array in (full_sequence, full_headings):
         array.flags.writeable = False
-    frozen_points = pts.copy()
-    frozen_points.flags.writeable = False
-    gap = math.nan if math.isnan(run.lower_bound) else relative_gap(run.cost, run.lower_bound)
-    return Tour(points=frozen_points, sequence=full_sequence, headings=full_headings,
-                cost=float(run.cost), lower_bound=float(run.lower_bound), gap=float(gap),
+    gap = math.nan if math.isnan(lower_bound) else relative_gap(cost, lower_bound)
+    return Tour(points=problem.points, sequence=full_sequence, headings=full_headings,
+                cost=float(cost), lower_bound=float(lower_bound), gap=float(gap),
                 estimate=float(run.estimate), evaluations=int(run.evaluations),
                 generations=int(run.generations), elapsed=time.perf_counter() - t0,
-                method=method, turning_radius=r, time_limit=limit,
+                method=method, turning_radius=problem.turning_radius, time_limit=limit,
                 stop_reason=run.stop_reason, parameters=run.parameters, merged=merged,
                 warnings=tuple(run.warnings), search_stop_reason=run.search_reason,
-                final_stop_reason=run.final_reason, history=tuple(run.history))
+                final_stop_reason=run.final_reason, history=tuple(run.history),
+                start=problem.start, end=problem.end,
+                heading_intervals=problem.heading_intervals)
 
 
 class _Run:
@@ -532,14 +580,21 @@ class _Run:
     The phases of one plan_tour call around one deadline and one incumbent.
 
     The incumbent is the shortest tour so far by its true length, measured here:
-    phases offer (sequence, headings) candidates and it keeps the shorter.
+    phases offer (sequence, headings) candidates and it keeps the shorter.  For a
+    vehicle's problem (not :attr:`Problem.plain`) the phases still search closed tours
+    (the incumbent above); each tour offered is also made a path
+    (:meth:`Problem.embed`), and the shortest path is the result (``path``).
     """
 
-    def __init__(self, points, r, time_limit, should_stop, start, on_progress, parameters,
+    def __init__(self, problem, time_limit, should_stop, start, on_progress, parameters,
                  method):
-        self.points = points
-        self.r = r
-        self.n = len(points)
+        self.problem = problem
+        self.points = problem.points
+        self.r = problem.turning_radius
+        self.n = problem.n
+        self.vehicle = not problem.plain
+        # The best path of a vehicle's problem: sequence, headings, length, lower bound.
+        self.path = None
         self._should_stop = should_stop
         # Every phase polls the deadline's cancel check: the heartbeat rides on it.
         self.deadline = Deadline(time_limit, self._poll, start=start)
@@ -573,7 +628,7 @@ class _Run:
         if self.on_progress is not None:
             self._last_report = time.perf_counter()
             self.on_progress(PlanProgress(
-                elapsed=self.deadline.elapsed(), phase=self.phase, best_cost=self.cost,
+                elapsed=self.deadline.elapsed(), phase=self.phase, best_cost=self.best_cost(),
                 best_estimate=self.estimate, generation=self.generations,
                 evaluations=self.evaluations, tick=tick))
 
@@ -587,9 +642,49 @@ class _Run:
                 time.perf_counter() - self._last_report >= TICK_SECONDS:
             self.report(tick=True)
 
-    def offer(self, sequence, headings, lower_bound=math.nan) -> bool:
-        """Keep (sequence, headings) if it is shorter than the incumbent."""
+    def best_cost(self) -> float:
+        """Return the true length (m) of the result so far: the path's or the tour's."""
+        if not self.vehicle:
+            return self.cost
+        return math.inf if self.path is None else self.path[2]
+
+    def result(self):
+        """Return (sequence, headings, cost, lower bound) of the plan."""
+        if self.vehicle:
+            return self.path
+        return self.sequence, self.headings, self.cost, self.lower_bound
+
+    def offer_path(self, sequence, headings, lower_bound=math.nan, cost=None) -> bool:
+        """Keep the path (sequence, headings in their intervals) if it is the shortest."""
         sequence = np.asarray(sequence, dtype=np.int64)
+        if cost is None:
+            cost = self.problem.path_length(sequence, headings)
+        old = self.path
+        bound = lower_bound
+        if old is not None and np.array_equal(sequence, old[0]):
+            # A bound proven for the sequence holds whatever its headings.
+            bound = float(np.fmax(old[3], lower_bound))
+            if not cost < old[2]:
+                self.path = (*old[:3], bound)
+                return False
+        elif old is not None and not cost < old[2]:
+            return False
+        self.path = (sequence.copy(), np.array(headings, dtype=np.float64), float(cost), bound)
+        self.history.append((self.deadline.elapsed(), float(cost)))
+        self.report()
+        return True
+
+    def offer(self, sequence, headings, lower_bound=math.nan) -> bool:
+        """
+        Keep (sequence, headings) if it is shorter than the incumbent.
+
+        For a vehicle's problem the tour's best path is offered too (the tour's lower
+        bound is not the path's: it is not passed on).
+        """
+        sequence = np.asarray(sequence, dtype=np.int64)
+        if self.vehicle:
+            path_sequence, path_headings, path_cost = self.problem.embed(sequence, headings)
+            self.offer_path(path_sequence, path_headings, cost=path_cost)
         same = self.sequence is not None and np.array_equal(sequence, self.sequence)
         if same and not lower_bound <= self.lower_bound:
             # A bound proven for the sequence holds whatever its headings.
@@ -603,8 +698,9 @@ class _Run:
         self.sequence = sequence.copy()
         self.headings = np.mod(np.asarray(headings, dtype=np.float64), 2.0 * math.pi)
         self.cost = cost
-        self.history.append((self.deadline.elapsed(), cost))
-        self.report()
+        if not self.vehicle:
+            self.history.append((self.deadline.elapsed(), cost))
+            self.report()
         return True
 
     def cut(self, what):
@@ -710,17 +806,112 @@ class _Run:
         self.report('final')
         sequence = self.sequence if self.pick is None else self.pick
         limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
-        solution = solve_dtp(self.points, sequence, turning_radius=self.r,
-                             k_max=self.params.final.k_max,
-                             gap_tolerance=self.params.final.gap_tolerance,
-                             time_limit=None if unbounded else max(limit, 1e-4),
-                             should_stop=self.deadline.cancelled,
-                             initial_headings=self.inherited_headings(sequence))
-        self.offer(sequence, solution.headings, solution.lower_bound)
+        iris = {'k_max': self.params.final.k_max,
+                'gap_tolerance': self.params.final.gap_tolerance,
+                'time_limit': None if unbounded else max(limit, 1e-4),
+                'should_stop': self.deadline.cancelled}
+        if self.vehicle:
+            # IRIS on the whole path: the pick's best path, else the best path so far.
+            if self.pick is None:
+                path_sequence, path_headings = self.path[:2]
+            else:
+                path_sequence, path_headings, _ = self.problem.embed(
+                    sequence, self.inherited_headings(sequence))
+            headings, solution = self.problem.solve_headings(path_sequence, path_headings,
+                                                             **iris)
+            self.offer_path(path_sequence, headings, solution.lower_bound)
+        else:
+            solution = solve_dtp(self.points, sequence, turning_radius=self.r,
+                                 initial_headings=self.inherited_headings(sequence), **iris)
+            self.offer(sequence, solution.headings, solution.lower_bound)
         self.final_reason = solution.stop_reason
         return solution.stop_reason
 
+    def solve_few(self):
+        """
+        Solve a vehicle's problem of at most 3 targets: IRIS on the path of every order.
+
+        The run's stop reason is the IRIS runs' (``TIME_LIMIT`` or ``CANCELLED`` if one
+        was cut, else ``GAP`` only if each ended on the gap).
+        """
+        self.report('final')
+        orders = list(itertools.permutations(range(self.n)))
+        reasons = []
+        for done, order in enumerate(orders):
+            deadline = self.deadline.share(1.0 / (len(orders) - done))
+            headings, solution = self.problem.solve_headings(
+                order, k_max=self.params.final.k_max,
+                gap_tolerance=self.params.final.gap_tolerance,
+                time_limit=max(deadline.remaining(), 1e-4), should_stop=self.deadline.cancelled)
+            self.offer_path(order, headings, solution.lower_bound)
+            reasons.append(solution.stop_reason)
+        for reason in (StopReason.CANCELLED, StopReason.TIME_LIMIT, StopReason.K_MAX):
+            if reason in reasons:
+                break
+        else:
+            reason = reasons[0]
+        self.stop_reason = self.final_reason = reason
+
+    def solve_atsp(self):
+        """
+        Order fixed-heading targets by LKH on the asymmetric Dubins matrix of the path.
+
+        One city per target, and a depot for the start and end poses: leaving it costs
+        the leg from the start pose (0 without one), entering it the leg to the start
+        pose (closed), to the end pose, or 0 (open).  Kept if shorter than the
+        incumbent; LKH missing, failing or out of time leaves the incumbent.
+        """
+        self.report('lkh')
+        problem = self.problem
+        if self.n > _ATSP_MAX_TARGETS:
+            self.warnings.append(f'fixed headings: {self.n} targets exceed the ATSP limit of '
+                                 f'{_ATSP_MAX_TARGETS}; the Euclidean order is kept')
+            return
+        poses = np.column_stack([self.points, problem.intervals()[:, 0]])
+        depot = not problem.closed or problem.start is not None
+        size = self.n + depot
+        weights = np.zeros((size, size))
+        for row in range(self.n):
+            weights[row, :self.n] = dubins_lengths(np.tile(poses[row], (self.n, 1)), poses,
+                                                   self.r)
+            if self.deadline.expired():
+                self.cut('the fixed-heading ATSP')
+                return
+        if depot:
+            if problem.start is not None:
+                weights[self.n, :self.n] = dubins_lengths(np.tile(problem.start, (self.n, 1)),
+                                                          poses, self.r)
+            tail = problem.start if problem.closed else problem.end_pose
+            if tail is not None:
+                weights[:self.n, self.n] = dubins_lengths(poses, np.tile(tail, (self.n, 1)),
+                                                          self.r)
+        try:
+            tour = solve_atsp(weights, deadline=self.deadline)
+        except (ImportError, RuntimeError) as error:
+            self.warnings.append(f'fixed headings: LKH failed ({error}); the Euclidean order '
+                                 f'is kept')
+            return
+        if tour is None:
+            self.cut('the fixed-heading ATSP')
+            return
+        tour = np.asarray(tour, dtype=np.int64)
+        if depot:
+            tour = np.roll(tour, -int(np.flatnonzero(tour == self.n)[0]))[1:]
+        self.offer_path(tour, poses[tour, 2] % (2.0 * math.pi))
+
     def solve(self, method, seed):
+        if self.vehicle and self.n <= 3:
+            self.solve_few()
+            return
+        if self.problem.fixed_headings:
+            # An ATSP: neither a surrogate nor IRIS has anything to choose.
+            self.construct()
+            self.solve_atsp()
+            path = self.path
+            self.path = (*path[:3], path[2])
+            if self.stop_reason == StopReason.DONE:
+                self.stop_reason = self.search_reason = StopReason.DONE
+            return
         if self.n <= 3:
             # One closed sequence (up to reversal, which keeps costs): IRIS alone.
             self.sequence = np.arange(self.n)
@@ -751,6 +942,7 @@ class _Run:
             self.cost = tour_length(self.points, sequence, headings, self.r)
             self.lower_bound = math.nan
             self.search_reason = StopReason.DONE
+            self.report_reference()
             return
         if method == 'sa':
             samples = self.params.samples
@@ -765,6 +957,7 @@ class _Run:
                 self.sequence, self.headings, self.cost = result
                 self.lower_bound = math.nan
                 self.search_reason = StopReason.DONE
+                self.report_reference()
             return
         if method == 'baseline':
             # C_r's denominator: IRIS on LKH's Euclidean tour (the incumbent, if shorter,
@@ -779,6 +972,12 @@ class _Run:
             self.stop_reason = reason
         elif reason == StopReason.CANCELLED:
             self.stop_reason = StopReason.CANCELLED
+
+    def report_reference(self):
+        """Make the reference algorithms' own tour (aa, sa) the path, as they found it."""
+        if self.vehicle:
+            sequence, headings, cost = self.problem.embed(self.sequence, self.headings)
+            self.path = (sequence, headings, cost, math.nan)
 
     def counted(self) -> bool:
         """Whether an EA cap bounds the run: then its phases do not depend on timing."""

@@ -1,0 +1,228 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The vehicle's problem: a start pose, the end modes and heading intervals, by brute force."""
+
+import itertools
+import math
+import time
+
+import numpy as np
+import pytest
+
+from support import dense_optimum
+from wism_planner import plan_tour, solve_dtp
+from wism_planner.dubins import dubins_length
+from wism_planner.solver import METHODS, warm_up
+
+START = (0.3, -0.4, 2.0)
+END_POSE = (1.5, 1.0, 4.0)
+END_MODES = ('closed', 'open', END_POSE)
+TWO_PI = 2.0 * math.pi
+
+
+def chain_of(points, intervals, sequence, start, end):
+    """The path's locations and intervals for ``sequence``, written out here (the oracle's)."""
+    free = np.array([[0.0, TWO_PI]])
+    locations = [np.asarray(points, dtype=float)[list(sequence)]]
+    bounds = [free.repeat(len(sequence), 0) if intervals is None else
+              np.asarray(intervals, dtype=float)[list(sequence)]]
+    if start is not None:
+        locations.insert(0, np.array([start[:2]]))
+        bounds.insert(0, np.array([[start[2], 0.0]]))
+    if not isinstance(end, str):
+        locations.append(np.array([end[:2]]))
+        bounds.append(np.array([[end[2], 0.0]]))
+    return np.vstack(locations), np.vstack(bounds)
+
+
+def brute_force(points, start, end, intervals, k=72):
+    """The best path over every order and k headings per target (a feasible optimum)."""
+    best = math.inf
+    for order in itertools.permutations(range(len(points))):
+        if end == 'closed' and start is None and order[0] != 0:
+            continue
+        locations, bounds = chain_of(points, intervals, order, start, end)
+        best = min(best, dense_optimum(locations, np.arange(len(locations)), 1.0, k,
+                                       closed=end == 'closed', intervals=bounds))
+    return best
+
+
+def path_legs(tour):
+    """The Dubins length of every leg of the tour's path, by the scalar kernel."""
+    locations, _ = chain_of(tour.points, None, tour.sequence, tour.start, tour.end)
+    headings = list(tour.headings)
+    if tour.start is not None:
+        headings.insert(0, tour.start[2])
+    if not isinstance(tour.end, str):
+        headings.append(tour.end[2])
+    m = len(locations)
+    pairs = range(m) if tour.end == 'closed' else range(m - 1)
+    return [dubins_length((*locations[i], headings[i]),
+                          (*locations[(i + 1) % m], headings[(i + 1) % m]), 1.0)
+            for i in pairs]
+
+
+def assert_inside(headings, intervals):
+    offsets = np.mod(np.asarray(headings) - intervals[:, 0], TWO_PI)
+    inside = (offsets <= intervals[:, 1] + 1e-9) | (offsets >= TWO_PI - 1e-9)
+    assert np.all(inside | (intervals[:, 1] >= TWO_PI)), (headings, intervals)
+
+
+def assert_path(tour, intervals=None):
+    """The path starts and ends where the problem says, and its cost is its legs' sum."""
+    poses = tour.sample(0.05)
+    first = tour.start if tour.start is not None else \
+        (*tour.points[tour.sequence[0]], tour.headings[0])
+    assert np.allclose(poses[0, :2], first[:2], atol=1e-9)
+    assert math.isclose(poses[0, 2] % TWO_PI, first[2] % TWO_PI, abs_tol=1e-9) or \
+        math.isclose(abs(poses[0, 2] % TWO_PI - first[2] % TWO_PI), TWO_PI, abs_tol=1e-9)
+    if tour.end == 'closed':
+        assert np.allclose(poses[-1, :2], poses[0, :2], atol=1e-6)
+    elif tour.end == 'open':
+        assert np.allclose(poses[-1, :2], tour.points[tour.sequence[-1]], atol=1e-6)
+    else:
+        assert np.allclose(poses[-1, :2], tour.end[:2], atol=1e-6)
+    assert tour.cost == pytest.approx(sum(path_legs(tour)), rel=1e-9, abs=1e-9)
+    assert sorted(tour.sequence.tolist()) == list(range(len(tour.points)))
+    if intervals is not None:
+        assert_inside(tour.headings, np.asarray(intervals)[tour.sequence])
+
+
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+@pytest.mark.parametrize('start', [None, START], ids=['no start', 'start'])
+@pytest.mark.parametrize('n', [1, 3])
+def test_few_targets_are_solved_over_every_order(n, start, end):
+    points = np.random.default_rng(n).uniform(-2.0, 2.0, (n, 2))
+    tour = plan_tour(points, time_limit=5.0, start=start, end=end)
+    assert_path(tour)
+    optimum = brute_force(points, start, end, None)
+    # IRIS stops at a 1e-3 gap; the dense optimum is feasible, so no shorter than the best.
+    assert tour.cost <= optimum * (1.0 + 1e-3) + 1e-9
+    assert tour.lower_bound <= optimum + 1e-9
+
+
+@pytest.mark.parametrize('widths', [(0.0,), (0.4,), (1.6,), (0.0, 0.4, TWO_PI)],
+                         ids=['fixed', 'narrow', 'wide', 'mixed'])
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+def test_heading_intervals_hold_and_bound_the_dense_optimum(widths, end):
+    rng = np.random.default_rng(7)
+    n = 3
+    points = rng.uniform(-2.0, 2.0, (n, 2))
+    intervals = np.column_stack([rng.uniform(0.0, TWO_PI, n),
+                                 np.resize(np.array(widths), n)])
+    tour = plan_tour(points, time_limit=5.0, start=START, end=end,
+                     heading_intervals=intervals)
+    assert_path(tour, intervals)
+    optimum = brute_force(points, START, end, intervals, k=48)
+    assert tour.cost <= optimum * (1.0 + 1e-3) + 1e-9
+    assert tour.lower_bound <= optimum + 1e-9
+
+
+@pytest.mark.parametrize('start', [None, START], ids=['no start', 'start'])
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+def test_fixed_headings_are_the_atsp_optimum(start, end):
+    rng = np.random.default_rng(3)
+    n = 6
+    points = rng.uniform(-3.0, 3.0, (n, 2))
+    headings = rng.uniform(0.0, TWO_PI, n)
+    intervals = np.column_stack([headings, np.zeros(n)])
+    tour = plan_tour(points, time_limit=5.0, start=start, end=end, heading_intervals=intervals)
+    assert_path(tour, intervals)
+    # With every heading fixed a path's length is a sum of known legs: try every order.
+    best = math.inf
+    for order in itertools.permutations(range(n)):
+        locations, bounds = chain_of(points, intervals, order, start, end)
+        m = len(locations)
+        legs = range(m) if end == 'closed' else range(m - 1)
+        best = min(best, sum(dubins_length((*locations[i], bounds[i, 0]),
+                                           (*locations[(i + 1) % m], bounds[(i + 1) % m, 0]))
+                             for i in legs))
+    assert tour.cost == pytest.approx(best, rel=1e-9)
+
+
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+def test_a_larger_set_plans_a_valid_path_not_longer_than_its_dense_headings(end):
+    rng = np.random.default_rng(11)
+    n = 12
+    points = rng.uniform(-4.0, 4.0, (n, 2))
+    intervals = np.column_stack([rng.uniform(0.0, TWO_PI, n), np.full(n, math.pi / 4)])
+    tour = plan_tour(points, time_limit=1.5, seed=1, start=START, end=end,
+                     heading_intervals=intervals)
+    assert_path(tour, intervals)
+    locations, bounds = chain_of(points, intervals, tour.sequence, START, end)
+    dense = dense_optimum(locations, np.arange(len(locations)), 1.0, 48,
+                          closed=end == 'closed', intervals=bounds)
+    # The final IRIS ran to its gap or k_max: within 1 % of the dense headings' length.
+    assert tour.cost <= dense * 1.01
+    assert tour.lower_bound <= dense + 1e-9
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_every_method_plans_the_vehicle_path_within_budget(method):
+    points = np.random.default_rng(5).uniform(-4.0, 4.0, (20, 2))
+    # The budget check is for the plan, not for numba's first compile.
+    warm_up(method)
+    started = time.perf_counter()
+    tour = plan_tour(points, time_limit=0.5, method=method, seed=2, start=START, end='open')
+    assert time.perf_counter() - started < 0.5 + 1.0
+    assert_path(tour)
+
+
+def test_cancel_ends_a_vehicle_plan():
+    points = np.random.default_rng(6).uniform(-8.0, 8.0, (200, 2))
+    started = time.perf_counter()
+    tour = plan_tour(points, time_limit=30.0, seed=1, start=START, end=END_POSE,
+                     should_stop=lambda: time.perf_counter() - started > 0.3)
+    assert time.perf_counter() - started < 0.3 + 0.5
+    assert tour.stop_reason == 'cancelled'
+    assert_path(tour)
+
+
+def test_iris_lower_bound_holds_inside_intervals():
+    rng = np.random.default_rng(2)
+    for closed in (True, False):
+        points = rng.uniform(-2.0, 2.0, (5, 2))
+        intervals = np.column_stack([rng.uniform(0.0, TWO_PI, 5), [0.0, 0.3, 1.0, 3.0, 7.0]])
+        solution = solve_dtp(points, [4, 2, 0, 1, 3], closed=closed, heading_intervals=intervals,
+                             gap_tolerance=1e-4)
+        dense = dense_optimum(points, [4, 2, 0, 1, 3], 1.0, 72, closed=closed,
+                              intervals=intervals)
+        assert solution.lower_bound <= dense + 1e-9
+        assert solution.cost <= dense + 1e-9
+        assert_inside(solution.headings, intervals[[4, 2, 0, 1, 3]])
+
+
+def test_coincident_targets_with_other_headings_are_both_visited():
+    points = np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 0.0], [0.0, 3.0], [3.0, 3.0]])
+    intervals = np.array([[0.0, 0.0], [math.pi, 0.0], [0.0, TWO_PI], [0.0, TWO_PI],
+                          [0.0, TWO_PI]])
+    tour = plan_tour(points, time_limit=1.0, seed=1, start=START, heading_intervals=intervals)
+    assert tour.merged == ()
+    assert_path(tour, intervals)
+
+
+@pytest.mark.parametrize('arguments, name', [
+    ({'start': (0.0, math.nan, 0.0)}, 'start'),
+    ({'start': (0.0, 1.0)}, 'start'),
+    ({'end': 'return'}, 'end'),
+    ({'end': (1.0, 2.0, math.inf)}, 'end'),
+    ({'heading_intervals': [[0.0, -0.1]] * 4}, 'heading_intervals'),
+    ({'heading_intervals': [[0.0, 1.0]] * 3}, 'heading_intervals'),
+    ({'heading_intervals': [[math.nan, 1.0]] * 4}, 'heading_intervals'),
+])
+def test_bad_vehicle_arguments_raise_naming_them(arguments, name):
+    points = np.random.default_rng(0).uniform(-2.0, 2.0, (4, 2))
+    with pytest.raises(ValueError, match=name):
+        plan_tour(points, time_limit=1.0, **arguments)

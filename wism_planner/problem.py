@@ -1,0 +1,238 @@
+# Copyright 2026 The wism_planner authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The planning problem: targets, turning radius, the vehicle's start pose, the end, headings.
+
+One immutable, validated description that the planner's layers read.  A plan visits the
+targets in a ``sequence`` with a heading at each; the *path* it describes is the chain
+of locations
+
+    [start pose] -> targets in sequence order -> [end pose]
+
+closed (back to the first location: the start pose with its heading, else the first
+target) when ``end`` is ``'closed'``, open otherwise (``'open'`` ends at the last target
+with any heading, a pose ends there).  The start and end poses are locations with a
+fixed heading (an interval of width 0); each target may carry an interval of allowed
+headings.  Without a start pose, a closed path is today's tour and an open one a
+Hamiltonian path that may begin at any target.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .dtp import clamp_headings, free_intervals, solve_dtp, tour_poses
+from .dubins import check_turning_radius, dubins_lengths, TWO_PI
+from .validation import check_heading_intervals, check_points, check_pose
+
+#: The end modes besides an end pose (x, y, heading).
+END_MODES = ('closed', 'open')
+
+
+def check_end(end):
+    """Return ``end`` as ``'closed'``, ``'open'`` or a pose tuple; ValueError naming ``end``."""
+    if isinstance(end, str):
+        if end not in END_MODES:
+            raise ValueError(f"end must be 'closed', 'open' or a pose (x, y, heading); got "
+                             f'{end!r}')
+        return end
+    return check_pose(end, 'end')
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """
+    A validated planning problem (see the module docstring for the path it describes).
+
+    ``points`` (n, 2) target positions in metres; ``turning_radius`` in metres;
+    ``start`` None or the vehicle's pose (x, y, heading in rad); ``end`` ``'closed'``,
+    ``'open'`` or a pose; ``heading_intervals`` None (every heading free) or (n, 2)
+    rows (low, width) in radians, counter-clockwise from low (width 0: fixed, 2 pi:
+    free).  The arrays are read-only copies.
+    """
+
+    points: np.ndarray
+    turning_radius: float = 1.0
+    start: tuple | None = None
+    end: object = 'closed'
+    heading_intervals: np.ndarray | None = None
+
+    def __post_init__(self):
+        points = check_points(self.points).copy()
+        points.flags.writeable = False
+        object.__setattr__(self, 'points', points)
+        object.__setattr__(self, 'turning_radius', check_turning_radius(self.turning_radius))
+        if self.start is not None:
+            object.__setattr__(self, 'start', check_pose(self.start, 'start'))
+        object.__setattr__(self, 'end', check_end(self.end))
+        if self.heading_intervals is not None:
+            intervals = check_heading_intervals(self.heading_intervals, len(points))
+            if np.all(intervals[:, 1] >= TWO_PI):
+                intervals = None
+            else:
+                intervals.flags.writeable = False
+            object.__setattr__(self, 'heading_intervals', intervals)
+
+    @property
+    def n(self) -> int:
+        """The number of targets."""
+        return self.points.shape[0]
+
+    @property
+    def closed(self) -> bool:
+        """Whether the path returns to its first location."""
+        return isinstance(self.end, str) and self.end == 'closed'
+
+    @property
+    def end_pose(self) -> tuple | None:
+        """The pose the path must end at, or None."""
+        return None if isinstance(self.end, str) else self.end
+
+    @property
+    def plain(self) -> bool:
+        """Whether this is the paper's problem: a closed tour, no poses, free headings."""
+        return self.closed and self.start is None and self.heading_intervals is None
+
+    @property
+    def fixed_headings(self) -> bool:
+        """Whether every target's heading is fixed (then the problem is an ATSP)."""
+        return self.heading_intervals is not None and bool(
+            np.all(self.heading_intervals[:, 1] <= 0.0))
+
+    def intervals(self) -> np.ndarray:
+        """Return the (n, 2) heading intervals, free ones included."""
+        if self.heading_intervals is None:
+            return free_intervals(self.n)
+        return self.heading_intervals.copy()
+
+    def subset(self, keep) -> 'Problem':
+        """Return the problem over the targets ``keep`` (indices), same poses and end."""
+        intervals = None if self.heading_intervals is None else self.heading_intervals[keep]
+        return Problem(self.points[keep], self.turning_radius, self.start, self.end, intervals)
+
+    # The path.
+
+    def chain(self, sequence, headings=None):
+        """
+        Return the path's locations for ``sequence``: (points, intervals, headings, first).
+
+        ``points`` (m, 2) and ``intervals`` (m, 2) in path order, the poses included;
+        ``headings`` (m,) the poses' headings and ``headings`` (target headings in
+        sequence order) between them, or None; ``first`` the index of the first target.
+        """
+        sequence = np.asarray(sequence, dtype=np.int64)
+        points = [self.points[sequence]]
+        intervals = [self.intervals()[sequence]]
+        fixed = []
+        first = 0
+        if self.start is not None:
+            points.insert(0, np.array([self.start[:2]]))
+            intervals.insert(0, np.array([[self.start[2] % TWO_PI, 0.0]]))
+            fixed.append(self.start[2])
+            first = 1
+        end = self.end_pose
+        if end is not None:
+            points.append(np.array([end[:2]]))
+            intervals.append(np.array([[end[2] % TWO_PI, 0.0]]))
+        chain_headings = None
+        if headings is not None:
+            parts = [np.asarray(headings, dtype=np.float64)]
+            if self.start is not None:
+                parts.insert(0, np.array([self.start[2]]))
+            if end is not None:
+                parts.append(np.array([end[2]]))
+            chain_headings = np.mod(np.concatenate(parts), TWO_PI)
+        return (np.ascontiguousarray(np.vstack(points)),
+                np.ascontiguousarray(np.vstack(intervals)), chain_headings, first)
+
+    def path_length(self, sequence, headings) -> float:
+        """Return the length (m) of the path through ``sequence`` with ``headings``."""
+        points, _, chain_headings, _ = self.chain(sequence, headings)
+        states = np.column_stack([points, chain_headings])
+        ends = np.roll(states, -1, axis=0)
+        if not self.closed:
+            states, ends = states[:-1], ends[:-1]
+        return float(dubins_lengths(states, ends, self.turning_radius).sum())
+
+    def clamp(self, sequence, headings) -> np.ndarray:
+        """Return ``headings`` (sequence order) moved into their intervals (nearer bound)."""
+        headings = np.asarray(headings, dtype=np.float64)
+        if self.heading_intervals is None:
+            return np.mod(headings, TWO_PI)
+        bounds = self.heading_intervals[np.asarray(sequence)]
+        return clamp_headings(headings, np.ascontiguousarray(bounds))
+
+    def embed(self, sequence, headings):
+        """
+        Return the best path from a cyclic order: (sequence, headings, length in m).
+
+        Tries both directions of the cycle (reversed, every heading turns by pi) and,
+        unless the path is a closed tour without a start pose, every cut: the path
+        starts at one target of the cycle and ends at its predecessor.  Headings are
+        moved into their intervals.
+        """
+        sequence = np.asarray(sequence, dtype=np.int64)
+        headings = np.asarray(headings, dtype=np.float64)
+        if self.closed and self.start is None:
+            headings = self.clamp(sequence, headings)
+            return sequence, headings, self.path_length(sequence, headings)
+        best = None
+        for seq, heads in ((sequence, headings),
+                           (sequence[::-1], np.mod(headings[::-1] + math.pi, TWO_PI))):
+            heads = self.clamp(seq, heads)
+            cost, cut = self._best_cut(seq, heads)
+            if best is None or cost < best[2]:
+                best = (np.roll(seq, -cut), np.roll(heads, -cut), cost)
+        return best
+
+    def _best_cut(self, sequence, headings):
+        """Return (length, cut) of the shortest path that starts at ``sequence[cut]``."""
+        r = self.turning_radius
+        states = np.column_stack([self.points[sequence], headings])
+        previous = np.roll(states, 1, axis=0)
+        # Leg into position i from position i - 1 (the leg a cut at i drops).
+        legs = dubins_lengths(previous, states, r)
+        cost = legs.sum() - legs
+        if self.start is not None:
+            start = np.tile(self.start, (len(states), 1))
+            cost += dubins_lengths(start, states, r)
+        tail = self.start if self.closed else self.end_pose
+        if tail is not None:
+            # The path leaves the target before the cut for the start or end pose.
+            cost += dubins_lengths(previous, np.tile(tail, (len(states), 1)), r)
+        cut = int(np.argmin(cost))
+        return float(cost[cut]), cut
+
+    def solve_headings(self, sequence, headings=None, **iris):
+        """
+        Return IRIS on the path of ``sequence``: (headings in sequence order, solution).
+
+        ``headings`` (sequence order) start it; ``iris`` are :func:`solve_dtp`'s
+        keywords (k_max, gap_tolerance, time_limit, should_stop).  The solution's cost
+        and lower bound are the whole path's.
+        """
+        points, intervals, chain_headings, first = self.chain(sequence, headings)
+        solution = solve_dtp(points, np.arange(len(points)), turning_radius=self.turning_radius,
+                             closed=self.closed, heading_intervals=intervals,
+                             initial_headings=chain_headings, **iris)
+        return np.asarray(solution.headings[first:first + self.n]), solution
+
+    def sample(self, sequence, headings, step: float) -> np.ndarray:
+        """Poses (x, y, heading) every ``step`` metres along the path, through every location."""
+        points, _, chain_headings, _ = self.chain(sequence, headings)
+        return tour_poses(points, np.arange(len(points)), chain_headings, self.turning_radius,
+                          step, closed=self.closed)
