@@ -271,3 +271,41 @@ def test_module_entry_point_dispatches_to_the_three_commands():
     assert result.returncode == 0 and '6 targets, etsp sequence' in result.stdout
     result = subprocess.run(run, capture_output=True, text=True, timeout=120)
     assert result.returncode == 2 and '{plan,dtp,train}' in result.stderr
+
+
+def test_plan_from_a_start_pose_to_an_end_pose_with_file_headings(tmp_path, capsys):
+    """--start, --end and a heading column: the JSON path runs from pose to pose."""
+    targets = write(tmp_path, 'x,y,heading\n0,0,0\n3,1,1.5\n-2,2,3\n1,-3,4.5\n4,4,0.3\n')
+    out_json = tmp_path / 'tour.json'
+    code = plan_main(['--targets', str(targets), '--heading-tolerance', '0.4',
+                      '--start=-5,0,0', '--end=5,0,1', '--time-limit', '1', '--seed', '1',
+                      '--json', str(out_json), '--quiet'])
+    assert code == 0
+    record = json.loads(out_json.read_text())
+    assert record['start'] == [-5.0, 0.0, 0.0] and record['end'] == [5.0, 0.0, 1.0]
+    path = np.array(record['path'])
+    assert np.allclose(path[0], [-5.0, 0.0, 0.0]) and np.allclose(path[-1], [5.0, 0.0, 1.0])
+    file_headings = np.array([0.0, 1.5, 3.0, 4.5, 0.3])
+    offsets = np.angle(np.exp(1j * (np.array(record['headings']) -
+                                    file_headings[record['sequence']])))
+    assert np.all(np.abs(offsets) <= 0.4 + 1e-9)
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--start', '0,0'], '--start must be X,Y,HEADING'),
+    (['--end', 'nowhere'], '--end must be X,Y,HEADING'),
+    (['--end=1,2,nan'], '--end must be X,Y,HEADING'),
+    (['--heading-tolerance', '0.3'], 'needs a heading column'),
+])
+def test_plan_bad_vehicle_flags_exit_2(args, message, capsys):
+    assert plan_main(['--random', '5', '--time-limit', '0.2', '--quiet', *args]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_header_names_the_target_columns(tmp_path):
+    path = write(tmp_path, 'yaw;id;y;x\n0.5;7;2;1\n1.5;8;4;3\n')
+    points, headings = read_targets(path, headings=True)
+    assert points.tolist() == [[1.0, 2.0], [3.0, 4.0]]
+    assert headings.tolist() == [0.5, 1.5]
+    with pytest.raises(ValueError, match='each once'):
+        read_targets(write(tmp_path, 'x,y,x\n1,2,3\n', 'bad.txt'))

@@ -85,6 +85,37 @@ def _load_targets(args, seed):
     return random_instance(args.random, args.density, seed) * args.turning_radius
 
 
+def _pose(text, flag):
+    """Return 'X,Y,HEADING' as a tuple of floats; ValueError naming ``flag``."""
+    try:
+        values = tuple(float(v) for v in text.split(','))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f'{flag} must be X,Y,HEADING (metres, metres, radians); got {text!r}')
+    return values
+
+
+def _vehicle(args, points_and_headings):
+    """Return (points, start, end, heading_intervals) from the vehicle's flags."""
+    points, headings = points_and_headings
+    start = None if args.start is None else _pose(args.start, '--start')
+    end = args.end if args.end in ('closed', 'open') else _pose(args.end, '--end')
+    tolerance = args.heading_tolerance
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f'--heading-tolerance must be a non-negative number of radians; got '
+                         f'{tolerance}')
+    if tolerance is not None and headings is None:
+        raise ValueError('--heading-tolerance needs a heading column in --targets (a header '
+                         'row naming x, y and heading)')
+    intervals = None
+    if headings is not None:
+        tolerance = tolerance or 0.0
+        intervals = np.column_stack([headings - tolerance,
+                                     np.full(len(headings), 2.0 * tolerance)])
+    return points, start, end, intervals
+
+
 # Exit status after Ctrl-C (128 + SIGINT), as shells report it.
 _INTERRUPTED = 130
 
@@ -275,7 +306,8 @@ def plan_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(
         prog='wism-plan',
-        description='Plan a short closed Dubins tour through targets (WiSM-EA by default) and '
+        description='Plan a short Dubins path through targets (a closed tour by default, or '
+                    "from the vehicle's start pose to an end) with WiSM-EA by default, and "
                     'print its length, the lower bound for its sequence and the gap.')
     _targets_arguments(parser, 'seed of the planner, and of --random unless --instance-seed '
                                'is given (default: a random planner, instance seed 0)')
@@ -286,6 +318,15 @@ def plan_parser() -> argparse.ArgumentParser:
                         help='minimum turning radius in metres (default 1.0)')
     parser.add_argument('--method', choices=METHODS, default=DEFAULT_METHOD,
                         help=f'planner (default {DEFAULT_METHOD})')
+    parser.add_argument('--start', metavar='X,Y,HEADING', default=None,
+                        help="the vehicle's pose (m, m, rad) where the path begins (default: "
+                             'none, a tour through the targets)')
+    parser.add_argument('--end', metavar='closed|open|X,Y,HEADING', default='closed',
+                        help='closed: back to the start pose (without one, a closed tour); '
+                             'open: end at the last target; a pose: end there (default closed)')
+    parser.add_argument('--heading-tolerance', type=float, metavar='RAD', default=None,
+                        help="each target's heading from the targets file's heading column "
+                             'may be off by this much (default 0: fixed; pi or more: free)')
     _planner_options(parser)
     parser.add_argument('--step', type=float, default=None,
                         help='spacing of the sampled path in metres (default 0.1 turning '
@@ -327,7 +368,9 @@ def plan_main(argv=None) -> int:
     try:
         with interrupt.installed():
             check_plan_options(args.method, options=options)
-            points = _load_targets(args, _instance_seed(args))
+            loaded = read_targets(args.targets, headings=True) if args.targets is not None \
+                else (_load_targets(args, _instance_seed(args)), None)
+            points, start, end, intervals = _vehicle(args, loaded)
             _check_outputs(args)
             if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
                 raise ValueError(f'--step must be a positive number of metres; got '
@@ -340,7 +383,8 @@ def plan_main(argv=None) -> int:
             warm_up(args.method, args.model)
             interrupt.planning = True
             tour = plan_tour(points, time_limit=args.time_limit,
-                             turning_radius=args.turning_radius, method=args.method,
+                             turning_radius=args.turning_radius, start=start, end=end,
+                             heading_intervals=intervals, method=args.method,
                              seed=args.seed, on_progress=on_progress,
                              should_stop=interrupt.should_stop, **options)
     except (TargetFileError, ModelFileError, ValueError, MemoryError,
@@ -376,7 +420,8 @@ def plan_main(argv=None) -> int:
             title = (f'{args.method}: {len(points)} targets, rho = {tour.turning_radius:g} m\n'
                      f'cost {tour.cost:.2f} m{bound}')
             _write_atomically(args.plot, lambda temporary: plot_tour(
-                temporary, points, tour.sequence, tour.headings, tour.turning_radius, title))
+                temporary, points, tour.sequence, tour.headings, tour.turning_radius, title,
+                tour=tour))
         if args.plot_history:
             from .plotting import plot_history
 

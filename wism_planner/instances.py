@@ -98,14 +98,33 @@ def _number(field):
         return None
 
 
-def read_targets(path) -> np.ndarray:
+#: Header names of a target file's columns (case-insensitive); ``yaw`` means heading.
+TARGET_COLUMNS = ('id', 'x', 'y', 'heading', 'yaw')
+
+
+def _columns(path, number, names):
+    """Return {column: index} of a header naming the columns, or None for another header."""
+    names = [name.lower() for name in names]
+    if not {'x', 'y'} <= set(names):
+        return None
+    unknown = [name for name in names if name not in TARGET_COLUMNS]
+    if unknown or len(set(names)) != len(names) or {'heading', 'yaw'} <= set(names):
+        raise TargetFileError(f'{path}:{number}: a header naming x and y may name only '
+                              f'{", ".join(TARGET_COLUMNS)}, each once; got {names}')
+    return {('heading' if name == 'yaw' else name): i for i, name in enumerate(names)}
+
+
+def read_targets(path, headings: bool = False):
     """
     Read targets from a text file: one ``x y`` or ``id x y`` row per target.
 
     Values may be separated by commas, semicolons or white space; ``#`` starts a
     comment; a first row of names only (no field a number) is taken as a header.  A
-    UTF-8 byte-order mark (as spreadsheets write) is skipped.
+    header that names ``x`` and ``y`` says where the columns are, and may name
+    ``id`` and ``heading`` (or ``yaw``, radians) too.  A UTF-8 byte-order mark (as
+    spreadsheets write) is skipped.
 
+    :param headings: also return the heading column: (points, headings or None).
     :raises TargetFileError: naming the line of the first malformed row.
     """
     try:
@@ -114,8 +133,10 @@ def read_targets(path) -> np.ndarray:
     except (OSError, UnicodeDecodeError) as error:
         raise TargetFileError(f'{path}: cannot read: {error}') from None
     rows = []
+    directions = []
     width = None
     seen_data = False
+    columns = None
     for number, line in enumerate(lines, start=1):
         text = line.split('#', 1)[0].strip()
         if not text:
@@ -125,9 +146,26 @@ def read_targets(path) -> np.ndarray:
         if None in values:
             if not seen_data and all(v is None for v in values):
                 seen_data = True  # a header line
+                columns = _columns(path, number, fields)
+                if columns is not None:
+                    width = len(fields)
                 continue
             raise TargetFileError(f'{path}:{number}: not a number in {line.strip()!r}')
         seen_data = True
+        if columns is not None:
+            if len(values) != width:
+                raise TargetFileError(f'{path}:{number}: {len(values)} values where the '
+                                      f'header names {width} columns')
+            xy = [values[columns['x']], values[columns['y']]]
+            if 'heading' in columns:
+                heading = values[columns['heading']]
+                if not math.isfinite(heading):
+                    raise TargetFileError(f'{path}:{number}: heading must be finite')
+                directions.append(heading)
+            if not all(math.isfinite(v) for v in xy):
+                raise TargetFileError(f'{path}:{number}: coordinates must be finite')
+            rows.append(xy)
+            continue
         if len(values) not in (2, 3):
             raise TargetFileError(f'{path}:{number}: expected "x y" or "id x y", got '
                                   f'{len(values)} values')
@@ -142,4 +180,7 @@ def read_targets(path) -> np.ndarray:
         rows.append(xy)
     if not rows:
         raise TargetFileError(f'{path}: no targets found')
-    return np.array(rows, dtype=np.float64)
+    points = np.array(rows, dtype=np.float64)
+    if not headings:
+        return points
+    return points, np.array(directions, dtype=np.float64) if directions else None
