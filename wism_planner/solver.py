@@ -1220,6 +1220,16 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
         tour = plan_tour(points, time_limit=60.0, method=method)
     else:
         tour = plan_tour(points, time_limit=60.0, method=method, seed=0, k_max=8, **options)
+    # The vehicle's path: IRIS over intervals and poses, open; and up to three targets.
+    intervals = np.column_stack([np.zeros(len(points)), np.full(len(points), 1.0)])
+    for subset in (points, points[:3]):
+        if method in ('aa', 'sa'):
+            plan_tour(subset, time_limit=60.0, method=method, start=(0.0, 0.0, 0.0),
+                      end='open', heading_intervals=intervals[:len(subset)])
+        else:
+            plan_tour(subset, time_limit=60.0, method=method, seed=0, k_max=8,
+                      start=(0.0, 0.0, 0.0), end='open',
+                      heading_intervals=intervals[:len(subset)], **options)
     if method == 'awism-ea':
         # Its kicks (a capped run above only descends).
         improve_tour(points, tour.sequence, tour.headings, deadline=Deadline(60.0),
