@@ -11,6 +11,10 @@
                                # baseline, aa, sa
     seed: -1                   # -1: a fresh random seed per run
     model_path: ''             # surrogate model (.npz); empty: the shipped model (read-only)
+    use_start: false           # plan from the latest pose on start / odom (waits for one)
+    end: closed                # closed (back to the start pose), open, pose (latest end_pose)
+    use_target_headings: false # PoseArray orientations are the targets' headings
+    heading_tolerance: 0.0     # rad, allowed deviation from them (pi or more: free)
     population_size: 100       # EA population size N (paper)
     tournament_size: 3         # EA tournament size t (paper), <= population_size
     mutation_probability: 0.8  # EA mutation probability p_m (paper)

@@ -24,14 +24,18 @@ from .markers import MarkerTypes, rclpy_marker_types, tour_markers
 from .path import MessageTypes, poses_to_path, rclpy_message_types, waypoints_to_pose_array
 from .quaternion import quaternion_to_yaw, yaw_to_quaternion
 from .status import plan_status, rclpy_status_types, StatusTypes
-from .targets import polygon_to_points, pose_array_to_points
+from .targets import (odometry_to_pose, polygon_to_points, pose_array_headings,
+                      pose_array_to_points, pose_stamped_to_pose)
 
 __all__ = [
     'MarkerTypes',
     'MessageTypes',
+    'odometry_to_pose',
     'plan_status',
     'polygon_to_points',
+    'pose_array_headings',
     'pose_array_to_points',
+    'pose_stamped_to_pose',
     'poses_to_path',
     'quaternion_to_yaw',
     'rclpy_marker_types',

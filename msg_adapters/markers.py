@@ -21,7 +21,7 @@ import math
 from .quaternion import yaw_to_quaternion
 
 # Namespaces of the markers (RViz lists them under the MarkerArray display).
-NAMESPACES = ('targets', 'order', 'headings', 'path')
+NAMESPACES = ('targets', 'order', 'headings', 'path', 'poses')
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,8 @@ def rclpy_marker_types() -> MarkerTypes:
                        Duration=Duration)
 
 
-def tour_markers(points, headings, path, header, types: MarkerTypes, size: float):
+def tour_markers(points, headings, path, header, types: MarkerTypes, size: float,
+                 start=None, end=None):
     """
     Return a MarkerArray showing a tour.
 
@@ -61,6 +62,8 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
     :param headings: (N,) headings at them (rad).
     :param path: (M, 3) sampled poses x, y, yaw of the tour (m, rad).
     :param size: the markers' scale in metres (e.g. the turning radius).
+    :param start: the start pose (x, y, yaw) or None: a green arrow (``poses`` id 0).
+    :param end: the end pose or None: a purple arrow (``poses`` id 1).
     The array starts with a DELETEALL, so the markers of an earlier tour go.
     """
     if len(points) != len(headings):
@@ -101,4 +104,9 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
     line = [t.Point(x=float(x), y=float(y), z=0.0) for x, y, _ in path]
     markers.append(marker('path', 0, t.Marker.LINE_STRIP, pose(0.0, 0.0),
                           (0.05 * size, 0.0, 0.0), (0.2, 0.8, 0.2), points=line))
+    for marker_id, vehicle_pose, color in ((0, start, (0.1, 0.8, 0.1)), (1, end, (0.6, 0.2, 0.8))):
+        if vehicle_pose is not None:
+            x, y, yaw = vehicle_pose
+            markers.append(marker('poses', marker_id, t.Marker.ARROW, pose(x, y, yaw),
+                                  (2.0 * size, 0.2 * size, 0.2 * size), color))
     return t.MarkerArray(markers=markers)

@@ -13,9 +13,11 @@
 # limitations under the License.
 
 
-"""Target sets from ROS messages: PoseArray and PolygonStamped -> (points, frame_id)."""
+"""Target sets and poses from ROS messages: PoseArray, PolygonStamped, PoseStamped, Odometry."""
 
 import numpy as np
+
+from .quaternion import quaternion_to_yaw
 
 
 def pose_array_to_points(msg) -> tuple:
@@ -33,3 +35,22 @@ def polygon_to_points(msg) -> tuple:
     """Return (points, frame_id) of a geometry_msgs/msg/PolygonStamped (float32 vertices)."""
     points = np.array([(p.x, p.y) for p in msg.polygon.points], dtype=np.float64)
     return points.reshape(-1, 2), str(msg.header.frame_id)
+
+
+def pose_array_headings(msg) -> np.ndarray:
+    """Return the (N,) yaws (rad) of a geometry_msgs/msg/PoseArray's orientations."""
+    return np.array([quaternion_to_yaw(p.orientation) for p in msg.poses], dtype=np.float64)
+
+
+def _planar(pose) -> tuple:
+    return (float(pose.position.x), float(pose.position.y), quaternion_to_yaw(pose.orientation))
+
+
+def pose_stamped_to_pose(msg) -> tuple:
+    """Return ((x, y, yaw), frame_id) of a geometry_msgs/msg/PoseStamped."""
+    return _planar(msg.pose), str(msg.header.frame_id)
+
+
+def odometry_to_pose(msg) -> tuple:
+    """Return ((x, y, yaw), frame_id) of a nav_msgs/msg/Odometry (its pose, not its twist)."""
+    return _planar(msg.pose.pose), str(msg.header.frame_id)

@@ -38,7 +38,7 @@ rclpy = import_rclpy()
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402, I100
 from geometry_msgs.msg import Point32, PolygonStamped, Pose, PoseArray  # noqa: E402
 from msg_adapters import quaternion_to_yaw  # noqa: E402
-from nav_msgs.msg import Path  # noqa: E402
+from nav_msgs.msg import Odometry, Path  # noqa: E402
 from rcl_interfaces.msg import Log  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -420,3 +420,102 @@ def test_a_cold_start_answers_within_the_budget_once_ready(tmp_path):
             output, _ = node.communicate()
     assert node.returncode == 0, output
     assert 'Traceback' not in output
+
+
+def stamped(x, y, yaw, frame_id='map'):
+    """Return a geometry_msgs/PoseStamped at (x, y) heading yaw."""
+    from geometry_msgs.msg import PoseStamped
+    from msg_adapters import yaw_to_quaternion
+
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+    (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
+     msg.pose.orientation.w) = yaw_to_quaternion(yaw)
+    return msg
+
+
+def test_a_set_waits_for_the_start_pose_and_the_path_starts_there(ros):
+    """use_start: WARN 'waiting' until a start pose arrives; the path runs from it, open."""
+    from geometry_msgs.msg import PoseStamped
+
+    planner, probe = ros(time_limit=0.5, seed=1, use_start=True, end='open')
+    starts = probe.node.create_publisher(PoseStamped, 'start', 10)
+    probe.wait_ready()
+    probe.publish(TARGETS)
+    assert probe.spin_until(lambda: any('waiting for a start pose' in msg.message
+                                        for _, msg in probe.inbox['status']), 10.0)
+    assert probe.inbox['status'][-1][1].level == DiagnosticStatus.WARN
+    assert not probe.inbox['path']
+    assert probe.spin_until(lambda: probe.messages(Log.WARN, 'waiting for the first start pose'),
+                            5.0)
+    assert probe.spin_until(lambda: starts.get_subscription_count() > 0, 20.0)
+    starts.publish(stamped(-5.0, 1.0, 0.5))
+    _, path, waypoints = probe.next_path(1)
+    first, last = path.poses[0].pose, path.poses[-1].pose
+    assert pose_xy_yaw(first) == pytest.approx((-5.0, 1.0, 0.5), abs=1e-9)
+    assert pose_xy_yaw(last) == pytest.approx(pose_xy_yaw(waypoints.poses[-1]), abs=1e-6)
+    poses = [(-5.0, 1.0, 0.5)] + [pose_xy_yaw(p) for p in waypoints.poses]
+    length = sum(dubins_length(a, b, 1.0) for a, b in zip(poses, poses[1:]))
+    assert probe.spin_until(lambda: probe.inbox['status'][-1][1].level == DiagnosticStatus.OK,
+                            5.0)
+    values = {v.key: v.value for v in probe.inbox['status'][-1][1].values}
+    assert float(values['cost']) == pytest.approx(length, rel=1e-9)
+    arrows = [m for m in probe.inbox['markers'][0][1].markers if m.ns == 'poses']
+    assert [pose_xy_yaw(m.pose) for m in arrows] == [pytest.approx((-5.0, 1.0, 0.5))]
+
+
+def test_a_pose_in_another_frame_is_rejected_and_odometry_is_a_start(ros):
+    """A start pose in odom for targets in map: ERROR status; Odometry in map: planned."""
+    from geometry_msgs.msg import PoseStamped
+
+    planner, probe = ros(time_limit=0.5, seed=1, use_start=True, end='pose')
+    starts = probe.node.create_publisher(PoseStamped, 'start', 10)
+    ends = probe.node.create_publisher(PoseStamped, 'end_pose', 10)
+    odometry = probe.node.create_publisher(Odometry, 'odom', 10)
+    probe.wait_ready()
+    assert probe.spin_until(lambda: starts.get_subscription_count() > 0 and
+                            ends.get_subscription_count() > 0 and
+                            odometry.get_subscription_count() > 0, 20.0)
+    starts.publish(stamped(0.0, -6.0, 1.0, frame_id='odom'))
+    ends.publish(stamped(6.0, 6.0, 0.0))
+    probe.spin_for(0.3)
+    probe.publish(TARGETS)
+    assert probe.spin_until(lambda: probe.messages(Log.ERROR, "start pose is in frame 'odom'"),
+                            10.0)
+    assert probe.spin_until(lambda: probe.inbox['status'] and
+                            probe.inbox['status'][-1][1].level == DiagnosticStatus.ERROR, 5.0)
+    msg = Odometry()
+    msg.header.frame_id = 'map'
+    msg.pose.pose = stamped(0.0, -6.0, 1.0).pose
+    odometry.publish(msg)
+    probe.spin_for(0.3)
+    probe.publish(TARGETS[:-1])
+    _, path, waypoints = probe.next_path(1)
+    assert pose_xy_yaw(path.poses[0].pose) == pytest.approx((0.0, -6.0, 1.0), abs=1e-9)
+    assert pose_xy_yaw(path.poses[-1].pose) == pytest.approx((6.0, 6.0, 0.0), abs=1e-6)
+
+
+def test_target_headings_are_kept_within_the_tolerance(ros):
+    """use_target_headings: every waypoint's heading within heading_tolerance of its target's."""
+    from msg_adapters import yaw_to_quaternion
+
+    planner, probe = ros(time_limit=0.5, seed=1, use_target_headings=True,
+                         heading_tolerance=0.2)
+    probe.wait_ready()
+    yaws = np.linspace(-3.0, 3.0, len(TARGETS))
+    msg = PoseArray()
+    msg.header.frame_id = 'map'
+    for (x, y), yaw in zip(TARGETS, yaws):
+        pose = Pose()
+        pose.position.x, pose.position.y = x, y
+        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+         pose.orientation.w) = yaw_to_quaternion(yaw)
+        msg.poses.append(pose)
+    assert probe.spin_until(lambda: probe.targets.get_subscription_count() > 0, 20.0)
+    probe.targets.publish(msg)
+    _, path, waypoints = probe.next_path(1)
+    wanted = dict(zip(TARGETS, yaws))
+    for pose in waypoints.poses:
+        x, y, yaw = pose_xy_yaw(pose)
+        assert abs(math.remainder(yaw - wanted[(x, y)], 2 * math.pi)) <= 0.2 + 1e-9

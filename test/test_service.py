@@ -13,6 +13,7 @@
 # limitations under the License.
 
 
+import math
 from pathlib import Path
 import re
 import threading
@@ -314,3 +315,24 @@ def test_config_file_holds_every_default_with_its_type():
     assert set(values) == set(PARAMETERS)
     for name, spec in PARAMETERS.items():
         assert values[name] == spec.default and type(values[name]) is spec.kind, name
+
+
+def test_a_waiting_set_is_replaced_by_a_newer_one_and_planned_on_the_pose(service):
+    """use_start: sets wait for a pose; the newest waits, cancel drops it, a pose plans it."""
+    svc, recorder = service({'time_limit': 0.3, 'seed': 1, 'use_start': True})
+    first = np.random.default_rng(1).uniform(-3.0, 3.0, (6, 2))
+    second = np.random.default_rng(2).uniform(-3.0, 3.0, (7, 2))
+    assert svc.submit(first, 'map') == 'waiting'
+    assert svc.submit(second, 'map') == 'waiting'
+    assert svc.submit(second, 'map') == 'duplicate'
+    assert svc.busy is False and svc.cancel() is True
+    assert svc.set_pose('start', (1.0, 2.0, 0.3), 'map') == 'kept'
+    time.sleep(0.2)
+    assert recorder.results == []
+    assert svc.submit(second, 'map') == 'queued'
+    assert recorder.done.wait(10.0)
+    (_, request, tour, poses), = recorder.results
+    assert len(tour.points) == 7 and tour.start == (1.0, 2.0, 0.3)
+    assert poses[0] == pytest.approx([1.0, 2.0, 0.3]) and poses[-1] == pytest.approx(poses[0])
+    assert svc.set_pose('start', (math.nan, 0.0, 0.0)).startswith('rejected')
+    assert [s.level for s in recorder.statuses][:2] == ['warn', 'warn']

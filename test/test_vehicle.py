@@ -33,7 +33,7 @@ TWO_PI = 2.0 * math.pi
 
 
 def chain_of(points, intervals, sequence, start, end):
-    """The path's locations and intervals for ``sequence``, written out here (the oracle's)."""
+    """Return the path's locations and intervals for ``sequence`` (the oracle's own)."""
     free = np.array([[0.0, TWO_PI]])
     locations = [np.asarray(points, dtype=float)[list(sequence)]]
     bounds = [free.repeat(len(sequence), 0) if intervals is None else
@@ -48,7 +48,7 @@ def chain_of(points, intervals, sequence, start, end):
 
 
 def brute_force(points, start, end, intervals, k=72):
-    """The best path over every order and k headings per target (a feasible optimum)."""
+    """Return the best path over every order and k headings per target (feasible)."""
     best = math.inf
     for order in itertools.permutations(range(len(points))):
         if end == 'closed' and start is None and order[0] != 0:
@@ -60,7 +60,7 @@ def brute_force(points, start, end, intervals, k=72):
 
 
 def path_legs(tour):
-    """The Dubins length of every leg of the tour's path, by the scalar kernel."""
+    """Return the Dubins length of every leg of the tour's path, by the scalar kernel."""
     locations, _ = chain_of(tour.points, None, tour.sequence, tour.start, tour.end)
     headings = list(tour.headings)
     if tour.start is not None:
@@ -81,7 +81,7 @@ def assert_inside(headings, intervals):
 
 
 def assert_path(tour, intervals=None):
-    """The path starts and ends where the problem says, and its cost is its legs' sum."""
+    """Check the path starts and ends where the problem says, its cost its legs' sum."""
     poses = tour.sample(0.05)
     first = tour.start if tour.start is not None else \
         (*tour.points[tour.sequence[0]], tour.headings[0])

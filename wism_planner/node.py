@@ -18,8 +18,11 @@ The ROS 2 node: target sets in, Dubins tours out.
 
 A thin layer over :class:`wism_planner.service.PlanningService`: it declares the
 parameters, converts messages with :mod:`msg_adapters` and publishes what the
-service reports.  Subscribes ``targets`` (geometry_msgs/PoseArray) and
-``targets_polygon`` (geometry_msgs/PolygonStamped); publishes ``path``
+service reports.  Subscribes ``targets`` (geometry_msgs/PoseArray; its orientations
+are the targets' headings with ``use_target_headings``), ``targets_polygon``
+(geometry_msgs/PolygonStamped), ``start`` (geometry_msgs/PoseStamped) and ``odom``
+(nav_msgs/Odometry), whose latest pose is the start with ``use_start``, and ``end_pose``
+(geometry_msgs/PoseStamped, the end with ``end`` 'pose'); publishes ``path``
 (nav_msgs/Path), ``waypoints`` (geometry_msgs/PoseArray) and ``markers``
 (visualization_msgs/MarkerArray) and ``status`` (diagnostic_msgs/DiagnosticStatus: how
 the last request ended: planned, cancelled or rejected, with its figures), all latched,
@@ -33,11 +36,12 @@ import math
 
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PolygonStamped, PoseArray
-from msg_adapters import (plan_status, polygon_to_points, pose_array_to_points, poses_to_path,
+from geometry_msgs.msg import PolygonStamped, PoseArray, PoseStamped
+from msg_adapters import (odometry_to_pose, plan_status, polygon_to_points, pose_array_headings,
+                          pose_array_to_points, pose_stamped_to_pose, poses_to_path,
                           rclpy_marker_types, rclpy_message_types, rclpy_status_types,
                           tour_markers, waypoints_to_pose_array)
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -109,6 +113,9 @@ class WismPlannerNode(Node):
         self.create_subscription(PoseArray, 'targets', self._on_pose_array, TARGETS_QOS)
         self.create_subscription(PolygonStamped, 'targets_polygon', self._on_polygon,
                                  TARGETS_QOS)
+        self.create_subscription(PoseStamped, 'start', self._on_start, TARGETS_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odometry, TARGETS_QOS)
+        self.create_subscription(PoseStamped, 'end_pose', self._on_end_pose, TARGETS_QOS)
         self.create_service(Trigger, '~/cancel', self._on_cancel)
         self._service.start()
         self.get_logger().info('loading the planner kernels (numba) in the background; '
@@ -146,7 +153,16 @@ class WismPlannerNode(Node):
 
     def _on_pose_array(self, msg):
         points, frame_id = pose_array_to_points(msg)
-        self._service.submit(points, frame_id)
+        self._service.submit(points, frame_id, pose_array_headings(msg))
+
+    def _on_start(self, msg):
+        self._service.set_pose('start', *pose_stamped_to_pose(msg))
+
+    def _on_odometry(self, msg):
+        self._service.set_pose('start', *odometry_to_pose(msg))
+
+    def _on_end_pose(self, msg):
+        self._service.set_pose('end', *pose_stamped_to_pose(msg))
 
     def _on_polygon(self, msg):
         points, frame_id = polygon_to_points(msg)
@@ -181,7 +197,8 @@ class WismPlannerNode(Node):
             ordered, tour.headings, header, self._types))
         self._markers_publisher.publish(tour_markers(
             ordered, tour.headings, poses, header, self._marker_types,
-            size=tour.turning_radius))
+            size=tour.turning_radius, start=tour.start,
+            end=None if isinstance(tour.end, str) else tour.end))
         self._cost_publisher.publish(Float64(data=float(tour.cost)))
 
     def _publish_status(self, status):

@@ -89,7 +89,7 @@ class Problem:
 
     @property
     def n(self) -> int:
-        """The number of targets."""
+        """Return the number of targets."""
         return self.points.shape[0]
 
     @property
@@ -99,7 +99,7 @@ class Problem:
 
     @property
     def end_pose(self) -> tuple | None:
-        """The pose the path must end at, or None."""
+        """Return the pose the path must end at, or None."""
         return None if isinstance(self.end, str) else self.end
 
     @property

@@ -26,7 +26,7 @@ callbacks; the ROS node turns them into messages.  A callback that raises is
 logged and never stops the worker.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 import threading
 import time
@@ -36,7 +36,7 @@ import numpy as np
 
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
-from .validation import check_points, Choice, Interval, Text
+from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
 # planned): the final headings alone take about 6 ms per target.
@@ -90,8 +90,19 @@ PARAMETERS = {
                           Interval(int, -1, 2**31 - 1)),
     'model_path': ParameterSpec('', 'Surrogate model file (.npz); empty: the shipped model',
                                 Text(), read_only=True),
+    'use_start': ParameterSpec(False, 'Plan from the latest start pose (topics start, odom); '
+                               'a set waits for the first pose', Flag()),
+    'end': ParameterSpec('closed', 'Where the path ends: closed (back to the start pose, or a '
+                         'closed tour), open (at the last target), pose (at the latest '
+                         'end_pose)', Choice(('closed', 'open', 'pose'))),
+    'use_target_headings': ParameterSpec(False, "Each PoseArray target's orientation is its "
+                                         'heading, within heading_tolerance', Flag()),
+    'heading_tolerance': ParameterSpec(0.0, 'Allowed deviation from a target heading [rad] '
+                                       '(pi or more: free)', Interval(float, 0.0, 2 * math.pi)),
     **_planner_parameters(),
 }
+#: The poses a plan may need, by name: what ``set_pose`` takes and the topics that give them.
+POSE_TOPICS = {'start': ('start', 'odom'), 'end': ('end_pose',)}
 _PLANNER = tuple(name for name in PARAMETERS if name in PlanParameters.declared())
 
 
@@ -128,17 +139,30 @@ def check_parameters(values: dict) -> dict:
 
 @dataclass(frozen=True)
 class PlanRequest:
-    """A target set to plan: (n, 2) points in metres, its frame and the parameters."""
+    """
+    A target set to plan: (n, 2) points in metres, its frame and the parameters.
+
+    ``headings`` (n,) are the targets' own (rad) or None; ``poses`` the start and end
+    poses known when it arrived, as (name, (x, y, yaw), frame_id) rows.
+    """
 
     points: np.ndarray
     frame_id: str
     parameters: dict
     received: float
+    headings: np.ndarray | None = None
+    poses: tuple = ()
 
     def key(self) -> tuple:
         """Return what makes two requests the same plan."""
-        return (self.frame_id, self.points.shape, self.points.tobytes(),
-                tuple(sorted(self.parameters.items())))
+        headings = None if self.headings is None else self.headings.tobytes()
+        return (self.frame_id, self.points.shape, self.points.tobytes(), headings,
+                tuple(sorted(self.parameters.items())), self.poses)
+
+    def needed_poses(self) -> tuple:
+        """Return the names of the poses this plan needs ('start', 'end')."""
+        p = self.parameters
+        return (('start',) if p['use_start'] else ()) + (('end',) if p['end'] == 'pose' else ())
 
 
 @dataclass(frozen=True)
@@ -190,6 +214,10 @@ class PlanningService:
         self._pending = None
         self._current = None
         self._last_key = None
+        # The latest start and end poses, name -> ((x, y, yaw), frame_id), and a set
+        # that waits for one.
+        self._poses = {}
+        self._waiting = None
         self._cancel = threading.Event()
         self._stopping = False
         self._ready = threading.Event()
@@ -244,15 +272,22 @@ class PlanningService:
                 raise ValueError(f'{name} is read-only')
         return check_parameters({**self._parameters, **values})
 
-    def submit(self, points, frame_id: str = '') -> str:
+    def submit(self, points, frame_id: str = '', headings=None) -> str:
         """
-        Queue a target set; returns 'queued', 'duplicate' or 'rejected: <reason>'.
+        Queue a target set; returns 'queued', 'waiting', 'duplicate' or 'rejected: <reason>'.
 
-        Rejected sets (empty, NaN/inf) are logged once and change nothing.
+        ``headings`` (n,) are the targets' own (rad; used with ``use_target_headings``).
+        Rejected sets (empty, NaN/inf) are logged once and change nothing.  A set that
+        needs a pose not received yet (``use_start``, ``end`` 'pose') waits for it
+        ('waiting', a 'warn' status); a newer set replaces it.
         """
         frame = frame_id or self._parameters['frame_id']
         try:
             pts = check_points(points)
+            if headings is not None:
+                headings = np.asarray(headings, dtype=np.float64).copy()
+                if headings.shape != (len(pts),) or not np.all(np.isfinite(headings)):
+                    raise ValueError('the target headings must be finite, one per target')
         except ValueError as error:
             self._log('error', f'target set rejected: {error}')
             self._status('error', f'rejected: {error}', frame_id=frame)
@@ -262,17 +297,59 @@ class PlanningService:
                 return 'rejected: shutting down'
             request = PlanRequest(points=pts.copy(), frame_id=frame,
                                   parameters=dict(self._parameters),
-                                  received=time.perf_counter())
+                                  received=time.perf_counter(), headings=headings)
+            request = replace(request, poses=self._known_poses(request))
             key = request.key()
-            if self._pending is not None and self._pending.key() == key:
+            for other in (self._pending, self._waiting):
+                if other is not None and other.key() == key:
+                    return 'duplicate'
+            if self._pending is None and self._waiting is None and key == self._last_key:
                 return 'duplicate'
-            if self._pending is None and key == self._last_key:
-                return 'duplicate'
-            self._pending = request
+            missing = [name for name in request.needed_poses() if name not in self._poses]
             if self._current is not None:
                 self._cancel.set()
-            self._lock.notify_all()
-        return 'queued'
+            if not missing:
+                self._waiting, self._pending = None, request
+                self._lock.notify_all()
+                return 'queued'
+            first = self._waiting is None
+            self._waiting, self._pending = request, None
+        topics = ' or '.join(POSE_TOPICS[missing[0]])
+        if first:
+            self._log('warning', f'waiting for the first {missing[0]} pose (topic {topics}) '
+                      f'to plan {len(pts)} targets')
+        self._status('warn', f'waiting for a {missing[0]} pose (topic {topics})',
+                     targets=len(pts), frame_id=frame)
+        return 'waiting'
+
+    def set_pose(self, name: str, pose, frame_id: str = '') -> str:
+        """
+        Keep the latest ``name`` pose ('start' or 'end'); returns 'kept' or 'rejected: ...'.
+
+        A set waiting for it is queued now.  Poses are (x, y, yaw) in metres and radians;
+        one that is not finite is logged and dropped.
+        """
+        if name not in POSE_TOPICS:
+            raise ValueError(f'name must be one of {tuple(POSE_TOPICS)}; got {name!r}')
+        try:
+            pose = check_pose(pose, f'the {name} pose')
+        except ValueError as error:
+            self._log('error', f'{name} pose rejected: {error}')
+            return f'rejected: {error}'
+        with self._lock:
+            self._poses[name] = (pose, frame_id or self._parameters['frame_id'])
+            waiting = self._waiting
+            if waiting is not None and all(need in self._poses
+                                           for need in waiting.needed_poses()):
+                self._waiting = None
+                self._pending = replace(waiting, poses=self._known_poses(waiting))
+                self._lock.notify_all()
+        return 'kept'
+
+    def _known_poses(self, request) -> tuple:
+        """Return (name, pose, frame_id) of each pose ``request`` needs and that is known."""
+        return tuple((name, *self._poses[name]) for name in request.needed_poses()
+                     if name in self._poses)
 
     def cancel(self) -> bool:
         """
@@ -283,8 +360,10 @@ class PlanningService:
         set (or changed parameters) does.
         """
         with self._lock:
-            had = self._current is not None or self._pending is not None
-            dropped, self._pending = self._pending, None
+            had = self._current is not None or self._pending is not None or \
+                self._waiting is not None
+            dropped = self._pending or self._waiting
+            self._pending = self._waiting = None
             if self._current is not None:
                 self._cancel.set()
         if dropped is not None:
@@ -296,7 +375,7 @@ class PlanningService:
         """Cancel everything and join the worker thread (a plan stops within 0.1 s)."""
         with self._lock:
             self._stopping = True
-            self._pending = None
+            self._pending = self._waiting = None
             self._cancel.set()
             self._lock.notify_all()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
@@ -378,9 +457,26 @@ class PlanningService:
                 except Exception:  # noqa: B902 - a broken subscriber must not stop planning
                     self._log('error', 'progress callback failed:\n' + traceback.format_exc())
 
+        poses = {name: (pose, frame) for name, pose, frame in request.poses}
+        for name, (pose, frame) in poses.items():
+            if frame != request.frame_id:
+                reason = (f'the {name} pose is in frame {frame!r}, the targets in '
+                          f'{request.frame_id!r}; send them in one frame')
+                self._log('error', f'target set rejected: {reason}')
+                self._status('error', f'rejected: {reason}', targets=n,
+                             frame_id=request.frame_id)
+                return
+        intervals = None
+        if p['use_target_headings'] and request.headings is not None:
+            tolerance = p['heading_tolerance']
+            intervals = np.column_stack([request.headings - tolerance,
+                                         np.full(n, 2.0 * tolerance)])
         try:
             tour = plan_tour(request.points, time_limit=budget,
-                             turning_radius=p['turning_radius'], method=p['method'],
+                             turning_radius=p['turning_radius'],
+                             start=poses['start'][0] if 'start' in poses else None,
+                             end=poses['end'][0] if 'end' in poses else p['end'],
+                             heading_intervals=intervals, method=p['method'],
                              seed=None if p['seed'] < 0 else p['seed'],
                              parameters=plan_parameters(p), on_progress=on_progress,
                              should_stop=self._cancel.is_set)
@@ -403,7 +499,7 @@ class PlanningService:
                 self._current = None
         elapsed = time.perf_counter() - request.received
         values = {'targets': n, 'frame_id': request.frame_id, 'method': p['method'],
-                  'elapsed': f'{elapsed:.3f}'}
+                  'elapsed': f'{elapsed:.3f}', 'start': tour.start, 'end': tour.end}
         if cancelled:
             self.cancelled += 1
             self._log('info', f'plan for {n} targets cancelled after {elapsed:.2f} s')
