@@ -15,8 +15,9 @@
 
 import math
 
-from msg_adapters import (MarkerTypes, MessageTypes, plan_status, polygon_to_points,
-                          pose_array_to_points, poses_to_path, quaternion_to_yaw,
+from msg_adapters import (MarkerTypes, MessageTypes, odometry_to_pose, plan_status,
+                          polygon_to_points, pose_array_headings, pose_array_to_points,
+                          pose_stamped_to_pose, poses_to_path, quaternion_to_yaw,
                           rclpy_marker_types, rclpy_message_types, rclpy_status_types,
                           StatusTypes, tour_markers, waypoints_to_pose_array,
                           yaw_to_quaternion)
@@ -231,3 +232,43 @@ def test_plan_status_from_rclpy_classes():
                       rclpy_status_types())
     assert msg.level == DiagnosticStatus.ERROR == b'\x02'
     assert msg.values[0].key == 'targets' and msg.values[0].value == '0'
+
+
+def test_poses_of_the_vehicle_survive_serialization():
+    """PoseStamped, Odometry and PoseArray orientations give (x, y, yaw) and the frame."""
+    pose = TYPES.Pose(position=TYPES.Point(x=1.5, y=-2.0, z=3.0),
+                      orientation=TYPES.Quaternion(*yaw_to_quaternion(2.5)))
+    stamped = round_trip(TYPES.PoseStamped(header=header('map'), pose=pose),
+                         'geometry_msgs/msg/PoseStamped')
+    (x, y, yaw), frame = pose_stamped_to_pose(stamped)
+    assert (x, y, frame) == (1.5, -2.0, 'map') and yaw == pytest.approx(2.5, abs=1e-12)
+    covariance = np.zeros(36)
+    odometry = T['nav_msgs/msg/Odometry'](
+        header=header('odom'), child_frame_id='base_link',
+        pose=T['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=covariance),
+        twist=T['geometry_msgs/msg/TwistWithCovariance'](
+            twist=T['geometry_msgs/msg/Twist'](linear=T['geometry_msgs/msg/Vector3'](
+                x=9.0, y=0.0, z=0.0), angular=T['geometry_msgs/msg/Vector3'](
+                x=0.0, y=0.0, z=0.0)), covariance=covariance))
+    (x, y, yaw), frame = odometry_to_pose(round_trip(odometry, 'nav_msgs/msg/Odometry'))
+    assert (x, y, frame) == (1.5, -2.0, 'odom') and yaw == pytest.approx(2.5, abs=1e-12)
+    yaws = [0.0, 1.0, -3.0]
+    array = TYPES.PoseArray(header=header(), poses=[
+        TYPES.Pose(position=TYPES.Point(x=float(k), y=0.0, z=0.0),
+                   orientation=TYPES.Quaternion(*yaw_to_quaternion(w)))
+        for k, w in enumerate(yaws)])
+    headings = pose_array_headings(round_trip(array, 'geometry_msgs/msg/PoseArray'))
+    np.testing.assert_allclose(headings, yaws, atol=1e-12)
+
+
+def test_markers_draw_the_start_and_end_poses():
+    points, headings, poses = tour_fixture()
+    array = tour_markers(points, headings, poses, header('map'), MARKER_TYPES, size=2.0,
+                         start=(-1.0, 2.0, 0.5), end=(4.0, 4.0, -1.0))
+    array = round_trip(array, 'visualization_msgs/msg/MarkerArray')
+    arrows = {m.id: m for m in array.markers if m.ns == 'poses'}
+    assert sorted(arrows) == [0, 1]
+    for marker_id, (x, y, yaw) in ((0, (-1.0, 2.0, 0.5)), (1, (4.0, 4.0, -1.0))):
+        pose = arrows[marker_id].pose
+        assert (pose.position.x, pose.position.y) == (x, y)
+        assert quaternion_to_yaw(pose.orientation) == pytest.approx(yaw, abs=1e-12)
