@@ -24,8 +24,8 @@ from .markers import MarkerTypes, rclpy_marker_types, tour_markers
 from .path import MessageTypes, poses_to_path, rclpy_message_types, waypoints_to_pose_array
 from .quaternion import quaternion_to_yaw, yaw_to_quaternion
 from .status import plan_status, rclpy_status_types, StatusTypes
-from .targets import (odometry_to_pose, polygon_to_points, pose_array_headings,
-                      pose_array_to_points, pose_stamped_to_pose)
+from .targets import (odometry_to_pose, polygon_to_points, pose_array_altitudes,
+                      pose_array_headings, pose_array_to_points, pose_stamped_to_pose)
 
 __all__ = [
     'MarkerTypes',
@@ -33,6 +33,7 @@ __all__ = [
     'odometry_to_pose',
     'plan_status',
     'polygon_to_points',
+    'pose_array_altitudes',
     'pose_array_headings',
     'pose_array_to_points',
     'pose_stamped_to_pose',

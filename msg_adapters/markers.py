@@ -60,7 +60,7 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
 
     :param points: (N, 2) targets in visiting order (m).
     :param headings: (N,) headings at them (rad).
-    :param path: (M, 3) sampled poses x, y, yaw of the tour (m, rad).
+    :param path: (M, 3) sampled poses x, y, yaw of the tour (m, rad), or (M, 4) with z.
     :param size: the markers' scale in metres (e.g. the turning radius).
     :param start: the start pose (x, y, yaw) or None: a green arrow (``poses`` id 0).
     :param end: the end pose or None: a purple arrow (``poses`` id 1).
@@ -101,12 +101,14 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
                               (1.0, 1.0, 1.0), text=str(k)))
         markers.append(marker('headings', k, t.Marker.ARROW, pose(x, y, yaw),
                               (size, 0.1 * size, 0.1 * size), (0.1, 0.6, 0.9)))
-    line = [t.Point(x=float(x), y=float(y), z=0.0) for x, y, _ in path]
+    line = [t.Point(x=float(row[0]), y=float(row[1]), z=float(row[3]) if len(row) > 3 else 0.0)
+            for row in path]
     markers.append(marker('path', 0, t.Marker.LINE_STRIP, pose(0.0, 0.0),
                           (0.05 * size, 0.0, 0.0), (0.2, 0.8, 0.2), points=line))
     for marker_id, vehicle_pose, color in ((0, start, (0.1, 0.8, 0.1)), (1, end, (0.6, 0.2, 0.8))):
         if vehicle_pose is not None:
-            x, y, yaw = vehicle_pose
-            markers.append(marker('poses', marker_id, t.Marker.ARROW, pose(x, y, yaw),
+            x, y, yaw = vehicle_pose[:3]
+            z = vehicle_pose[3] if len(vehicle_pose) > 3 else 0.0
+            markers.append(marker('poses', marker_id, t.Marker.ARROW, pose(x, y, yaw, z),
                                   (2.0 * size, 0.2 * size, 0.2 * size), color))
     return t.MarkerArray(markers=markers)

@@ -41,31 +41,34 @@ def rclpy_message_types() -> MessageTypes:
                         PoseArray=PoseArray, Path=Path)
 
 
-def _pose(types, x, y, yaw):
+def _pose(types, x, y, yaw, z=0.0):
     qx, qy, qz, qw = yaw_to_quaternion(yaw)
-    return types.Pose(position=types.Point(x=float(x), y=float(y), z=0.0),
+    return types.Pose(position=types.Point(x=float(x), y=float(y), z=float(z)),
                       orientation=types.Quaternion(x=qx, y=qy, z=qz, w=qw))
 
 
 def poses_to_path(poses, header, types: MessageTypes):
     """
-    Return a nav_msgs/msg/Path through ``poses``, (M, 3) rows of x, y (m) and yaw (rad).
+    Return a nav_msgs/msg/Path through ``poses``: (M, 3) rows of x, y (m) and yaw (rad).
 
-    Every PoseStamped carries ``header``, the path's own header.
+    A fourth column is each pose's z (m; else 0).  Every PoseStamped carries
+    ``header``, the path's own header.
     """
-    stamped = [types.PoseStamped(header=header, pose=_pose(types, x, y, yaw))
-               for x, y, yaw in poses]
+    stamped = [types.PoseStamped(header=header, pose=_pose(types, *row)) for row in poses]
     return types.Path(header=header, poses=stamped)
 
 
-def waypoints_to_pose_array(points, headings, header, types: MessageTypes):
+def waypoints_to_pose_array(points, headings, header, types: MessageTypes, altitudes=None):
     """
     Return a geometry_msgs/msg/PoseArray of targets (N, 2) with headings (N,) in radians.
+
+    ``altitudes`` (N,) are their z (m; None: 0).
 
     :raises ValueError: if there are not as many headings as points, or one is not finite.
     """
     if len(points) != len(headings):
         raise ValueError(f'waypoints need one heading per point; got {len(points)} points '
                          f'and {len(headings)} headings')
-    poses = [_pose(types, x, y, yaw) for (x, y), yaw in zip(points, headings)]
+    heights = [0.0] * len(points) if altitudes is None else altitudes
+    poses = [_pose(types, x, y, yaw, z) for (x, y), yaw, z in zip(points, headings, heights)]
     return types.PoseArray(header=header, poses=poses)

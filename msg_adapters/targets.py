@@ -42,15 +42,21 @@ def pose_array_headings(msg) -> np.ndarray:
     return np.array([quaternion_to_yaw(p.orientation) for p in msg.poses], dtype=np.float64)
 
 
-def _planar(pose) -> tuple:
-    return (float(pose.position.x), float(pose.position.y), quaternion_to_yaw(pose.orientation))
+def pose_array_altitudes(msg) -> np.ndarray:
+    """Return the (N,) z (m) of a geometry_msgs/msg/PoseArray's positions."""
+    return np.array([p.position.z for p in msg.poses], dtype=np.float64)
+
+
+def _pose(pose) -> tuple:
+    return (float(pose.position.x), float(pose.position.y), quaternion_to_yaw(pose.orientation),
+            float(pose.position.z))
 
 
 def pose_stamped_to_pose(msg) -> tuple:
-    """Return ((x, y, yaw), frame_id) of a geometry_msgs/msg/PoseStamped."""
-    return _planar(msg.pose), str(msg.header.frame_id)
+    """Return ((x, y, yaw, z), frame_id) of a geometry_msgs/msg/PoseStamped."""
+    return _pose(msg.pose), str(msg.header.frame_id)
 
 
 def odometry_to_pose(msg) -> tuple:
-    """Return ((x, y, yaw), frame_id) of a nav_msgs/msg/Odometry (its pose, not its twist)."""
-    return _planar(msg.pose.pose), str(msg.header.frame_id)
+    """Return ((x, y, yaw, z), frame_id) of a nav_msgs/msg/Odometry (its pose, not its twist)."""
+    return _pose(msg.pose.pose), str(msg.header.frame_id)

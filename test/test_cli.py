@@ -309,3 +309,17 @@ def test_a_header_names_the_target_columns(tmp_path):
     assert headings.tolist() == [0.5, 1.5]
     with pytest.raises(ValueError, match='each once'):
         read_targets(write(tmp_path, 'x,y,x\n1,2,3\n', 'bad.txt'))
+
+
+def test_a_z_column_rides_along_to_the_csv_path(tmp_path):
+    """Targets with z: the CSV path has a z column, each target's z at its row."""
+    targets = write(tmp_path, 'x y z\n0 0 5\n3 1 6\n-2 2 7\n1 -3 8\n4 4 9\n')
+    out_csv = tmp_path / 'path.csv'
+    assert plan_main(['--targets', str(targets), '--time-limit', '0.5', '--seed', '1',
+                      '--csv-path', str(out_csv), '--step', '0.05', '--quiet']) == 0
+    lines = out_csv.read_text().splitlines()
+    assert lines[0] == 'x,y,yaw,z'
+    poses = np.loadtxt(lines[1:], delimiter=',')
+    for x, y, z in np.loadtxt(str(targets), skiprows=1):
+        rows = np.flatnonzero(np.hypot(poses[:, 0] - x, poses[:, 1] - y) < 1e-6)
+        assert rows.size and np.allclose(poses[rows, 3], z)

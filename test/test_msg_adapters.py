@@ -240,8 +240,8 @@ def test_poses_of_the_vehicle_survive_serialization():
                       orientation=TYPES.Quaternion(*yaw_to_quaternion(2.5)))
     stamped = round_trip(TYPES.PoseStamped(header=header('map'), pose=pose),
                          'geometry_msgs/msg/PoseStamped')
-    (x, y, yaw), frame = pose_stamped_to_pose(stamped)
-    assert (x, y, frame) == (1.5, -2.0, 'map') and yaw == pytest.approx(2.5, abs=1e-12)
+    (x, y, yaw, z), frame = pose_stamped_to_pose(stamped)
+    assert (x, y, z, frame) == (1.5, -2.0, 3.0, 'map') and yaw == pytest.approx(2.5, abs=1e-12)
     covariance = np.zeros(36)
     odometry = T['nav_msgs/msg/Odometry'](
         header=header('odom'), child_frame_id='base_link',
@@ -250,8 +250,8 @@ def test_poses_of_the_vehicle_survive_serialization():
             twist=T['geometry_msgs/msg/Twist'](linear=T['geometry_msgs/msg/Vector3'](
                 x=9.0, y=0.0, z=0.0), angular=T['geometry_msgs/msg/Vector3'](
                 x=0.0, y=0.0, z=0.0)), covariance=covariance))
-    (x, y, yaw), frame = odometry_to_pose(round_trip(odometry, 'nav_msgs/msg/Odometry'))
-    assert (x, y, frame) == (1.5, -2.0, 'odom') and yaw == pytest.approx(2.5, abs=1e-12)
+    (x, y, yaw, z), frame = odometry_to_pose(round_trip(odometry, 'nav_msgs/msg/Odometry'))
+    assert (x, y, z, frame) == (1.5, -2.0, 3.0, 'odom') and yaw == pytest.approx(2.5, abs=1e-12)
     yaws = [0.0, 1.0, -3.0]
     array = TYPES.PoseArray(header=header(), poses=[
         TYPES.Pose(position=TYPES.Point(x=float(k), y=0.0, z=0.0),
@@ -272,3 +272,14 @@ def test_markers_draw_the_start_and_end_poses():
         pose = arrows[marker_id].pose
         assert (pose.position.x, pose.position.y) == (x, y)
         assert quaternion_to_yaw(pose.orientation) == pytest.approx(yaw, abs=1e-12)
+
+
+def test_path_and_waypoints_carry_z():
+    """A fourth pose column is each path pose's z; altitudes are the waypoints' z."""
+    poses = np.array([[0.0, 0.0, 0.0, 5.0], [1.0, 0.0, 0.0, 5.5], [2.0, 0.0, 0.0, 6.0]])
+    path = round_trip(poses_to_path(poses, header(), TYPES), 'nav_msgs/msg/Path')
+    assert [p.pose.position.z for p in path.poses] == [5.0, 5.5, 6.0]
+    waypoints = round_trip(waypoints_to_pose_array([[0.0, 0.0], [2.0, 0.0]], [0.0, 1.0],
+                                                   header(), TYPES, altitudes=[5.0, 6.0]),
+                           'geometry_msgs/msg/PoseArray')
+    assert [p.position.z for p in waypoints.poses] == [5.0, 6.0]

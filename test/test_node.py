@@ -519,3 +519,31 @@ def test_target_headings_are_kept_within_the_tolerance(ros):
     for pose in waypoints.poses:
         x, y, yaw = pose_xy_yaw(pose)
         assert abs(math.remainder(yaw - wanted[(x, y)], 2 * math.pi)) <= 0.2 + 1e-9
+
+
+def test_the_path_carries_the_targets_and_the_start_poses_altitude(ros):
+    """Targets at z = 5 m and a start at z = 1 m: waypoints at 5 m, the path from 1 to 5 m."""
+    from geometry_msgs.msg import PoseStamped
+
+    planner, probe = ros(time_limit=0.5, seed=1, use_start=True, end='open')
+    starts = probe.node.create_publisher(PoseStamped, 'start', 10)
+    probe.wait_ready()
+    assert probe.spin_until(lambda: starts.get_subscription_count() > 0 and
+                            probe.targets.get_subscription_count() > 0, 20.0)
+    start = stamped(-5.0, 1.0, 0.5)
+    start.pose.position.z = 1.0
+    starts.publish(start)
+    probe.spin_for(0.3)
+    msg = PoseArray()
+    msg.header.frame_id = 'map'
+    for x, y in TARGETS:
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z = x, y, 5.0
+        msg.poses.append(pose)
+    probe.targets.publish(msg)
+    _, path, waypoints = probe.next_path(1)
+    assert [p.position.z for p in waypoints.poses] == [5.0] * len(TARGETS)
+    heights = [p.pose.position.z for p in path.poses]
+    assert heights[0] == 1.0 and heights[-1] == pytest.approx(5.0)
+    assert all(b >= a - 1e-12 for a, b in zip(heights, heights[1:]))
+    assert min(heights) == 1.0 and max(heights) == pytest.approx(5.0)

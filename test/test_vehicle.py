@@ -226,3 +226,27 @@ def test_bad_vehicle_arguments_raise_naming_them(arguments, name):
     points = np.random.default_rng(0).uniform(-2.0, 2.0, (4, 2))
     with pytest.raises(ValueError, match=name):
         plan_tour(points, time_limit=1.0, **arguments)
+
+
+def test_altitudes_ride_along_linear_in_arc_length():
+    """Targets with z and a start pose with z: z at every target, linear along each leg."""
+    rng = np.random.default_rng(4)
+    points = np.column_stack([rng.uniform(-4.0, 4.0, (7, 2)), rng.uniform(3.0, 8.0, 7)])
+    start = (0.0, 0.0, 1.0, 1.5)
+    tour = plan_tour(points, time_limit=1.0, seed=1, start=start, end='open')
+    step = 0.005
+    poses = tour.sample(step)
+    assert poses.shape[1] == 4
+    assert tuple(poses[0]) == pytest.approx(start)
+    # The locations in path order, found as rows (every location is a row, exactly).
+    stops = [0] + [int(np.flatnonzero(np.all(poses[:, :2] == points[t, :2], axis=1))[0])
+                   for t in tour.sequence]
+    heights = [start[3]] + [points[t, 2] for t in tour.sequence]
+    assert stops == sorted(stops) and stops[-1] == len(poses) - 1
+    for (a, b), (za, zb) in zip(zip(stops, stops[1:]), zip(heights, heights[1:])):
+        leg = poses[a:b + 1]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(leg[:, :2], axis=0).T))])
+        # The polyline of poses 5 mm apart is the arc to well within a millimetre.
+        np.testing.assert_allclose(leg[:, 3], za + (zb - za) * along / along[-1], atol=2e-3)
+    flat = plan_tour(points[:, :2], time_limit=0.5, seed=1)
+    assert flat.sample(0.1).shape[1] == 3 and flat.altitudes is None

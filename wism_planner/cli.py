@@ -409,9 +409,10 @@ def plan_main(argv=None) -> int:
         if args.json:
             _write_json(args.json, tour.to_dict(step=path_step))
         if args.csv_path:
+            poses = tour.sample(path_step)
+            columns = 'x,y,yaw,z' if poses.shape[1] > 3 else 'x,y,yaw'
             _write_atomically(args.csv_path, lambda temporary: np.savetxt(
-                temporary, tour.sample(path_step), delimiter=',', header='x,y,yaw',
-                comments='', fmt='%.9g'))
+                temporary, poses, delimiter=',', header=columns, comments='', fmt='%.9g'))
         if args.plot:
             from .plotting import plot_tour
 
@@ -420,8 +421,8 @@ def plan_main(argv=None) -> int:
             title = (f'{args.method}: {len(points)} targets, rho = {tour.turning_radius:g} m\n'
                      f'cost {tour.cost:.2f} m{bound}')
             _write_atomically(args.plot, lambda temporary: plot_tour(
-                temporary, points, tour.sequence, tour.headings, tour.turning_radius, title,
-                tour=tour))
+                temporary, tour.points, tour.sequence, tour.headings, tour.turning_radius,
+                title, tour=tour))
         if args.plot_history:
             from .plotting import plot_history
 

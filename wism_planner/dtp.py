@@ -37,6 +37,7 @@ import numpy as np
 
 from .budget import StopReason
 from .dubins import (_atan2, _mod2pi, _sincos, _wrap_pi, batch_lengths, check_turning_radius,
+                     dubins_length,
                      chord_frame, chord_length, dubins_length_kernel, relative_sincos,
                      sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
@@ -914,16 +915,31 @@ def _solution(seq, headings, cost, lower, closed, r, intervals, max_intervals, r
 
 
 def tour_poses(points, sequence, headings, turning_radius: float, step: float,
-               closed: bool = True) -> np.ndarray:
-    """Poses (x, y, heading) every ``step`` metres along the tour, through every target."""
-    ordered = np.asarray(points, dtype=np.float64)[np.asarray(sequence)]
+               closed: bool = True, altitudes=None) -> np.ndarray:
+    """
+    Poses (x, y, heading) every ``step`` metres along the tour, through every target.
+
+    With ``altitudes`` (one z per point, metres) a fourth column holds z, linear in arc
+    length along each leg from one location's z to the next's.
+    """
+    order = np.asarray(sequence)
+    ordered = np.asarray(points, dtype=np.float64)[order]
+    heights = None if altitudes is None else np.asarray(altitudes, dtype=np.float64)[order]
     n = len(ordered)
     if n == 1:
-        return np.array([[*ordered[0], headings[0]]])
+        first = [*ordered[0], headings[0]]
+        return np.array([first if heights is None else first + [heights[0]]])
     pieces = []
     for i in range(n if closed else n - 1):
         k = (i + 1) % n
-        poses = sample_maneuver((*ordered[i], headings[i]), (*ordered[k], headings[k]),
-                                turning_radius, step)
+        start, end = (*ordered[i], headings[i]), (*ordered[k], headings[k])
+        poses = sample_maneuver(start, end, turning_radius, step)
+        if heights is not None:
+            length = dubins_length(start, end, turning_radius)
+            # Row j lies j * step along the leg, the last row at its end.
+            along = np.minimum(np.arange(len(poses)) * step, length)
+            along[-1] = length
+            share = along / length if length > 0.0 else np.zeros(len(poses))
+            poses = np.column_stack([poses, heights[i] + (heights[k] - heights[i]) * share])
         pieces.append(poses if not pieces else poses[1:])
     return np.vstack(pieces)

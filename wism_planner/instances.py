@@ -99,7 +99,7 @@ def _number(field):
 
 
 #: Header names of a target file's columns (case-insensitive); ``yaw`` means heading.
-TARGET_COLUMNS = ('id', 'x', 'y', 'heading', 'yaw')
+TARGET_COLUMNS = ('id', 'x', 'y', 'z', 'heading', 'yaw')
 
 
 def _columns(path, number, names):
@@ -121,8 +121,8 @@ def read_targets(path, headings: bool = False):
     Values may be separated by commas, semicolons or white space; ``#`` starts a
     comment; a first row of names only (no field a number) is taken as a header.  A
     header that names ``x`` and ``y`` says where the columns are, and may name
-    ``id`` and ``heading`` (or ``yaw``, radians) too.  A UTF-8 byte-order mark (as
-    spreadsheets write) is skipped.
+    ``id``, ``z`` (altitude: the points are then (n, 3)) and ``heading`` (or ``yaw``,
+    radians) too.  A UTF-8 byte-order mark (as spreadsheets write) is skipped.
 
     :param headings: also return the heading column: (points, headings or None).
     :raises TargetFileError: naming the line of the first malformed row.
@@ -156,7 +156,7 @@ def read_targets(path, headings: bool = False):
             if len(values) != width:
                 raise TargetFileError(f'{path}:{number}: {len(values)} values where the '
                                       f'header names {width} columns')
-            xy = [values[columns['x']], values[columns['y']]]
+            xy = [values[columns[name]] for name in ('x', 'y', 'z') if name in columns]
             if 'heading' in columns:
                 heading = values[columns['heading']]
                 if not math.isfinite(heading):

@@ -37,11 +37,13 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PolygonStamped, PoseArray, PoseStamped
-from msg_adapters import (odometry_to_pose, plan_status, polygon_to_points, pose_array_headings,
-                          pose_array_to_points, pose_stamped_to_pose, poses_to_path,
+from msg_adapters import (odometry_to_pose, plan_status, polygon_to_points,
+                          pose_array_altitudes, pose_array_headings, pose_array_to_points,
+                          pose_stamped_to_pose, poses_to_path,
                           rclpy_marker_types, rclpy_message_types, rclpy_status_types,
                           tour_markers, waypoints_to_pose_array)
 from nav_msgs.msg import Odometry, Path
+import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -153,7 +155,8 @@ class WismPlannerNode(Node):
 
     def _on_pose_array(self, msg):
         points, frame_id = pose_array_to_points(msg)
-        self._service.submit(points, frame_id, pose_array_headings(msg))
+        self._service.submit(np.column_stack([points, pose_array_altitudes(msg)]), frame_id,
+                             pose_array_headings(msg))
 
     def _on_start(self, msg):
         self._service.set_pose('start', *pose_stamped_to_pose(msg))
@@ -194,7 +197,8 @@ class WismPlannerNode(Node):
         ordered = tour.points[tour.sequence]
         self._path_publisher.publish(poses_to_path(poses, header, self._types))
         self._waypoints_publisher.publish(waypoints_to_pose_array(
-            ordered, tour.headings, header, self._types))
+            ordered, tour.headings, header, self._types,
+            None if tour.altitudes is None else tour.altitudes[tour.sequence]))
         self._markers_publisher.publish(tour_markers(
             ordered, tour.headings, poses, header, self._marker_types,
             size=tour.turning_radius, start=tour.start,

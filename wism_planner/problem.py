@@ -58,11 +58,13 @@ class Problem:
     """
     A validated planning problem (see the module docstring for the path it describes).
 
-    ``points`` (n, 2) target positions in metres; ``turning_radius`` in metres;
-    ``start`` None or the vehicle's pose (x, y, heading in rad); ``end`` ``'closed'``,
-    ``'open'`` or a pose; ``heading_intervals`` None (every heading free) or (n, 2)
-    rows (low, width) in radians, counter-clockwise from low (width 0: fixed, 2 pi:
-    free).  The arrays are read-only copies.
+    ``points`` (n, 2) target positions in metres, or (n, 3) with their altitudes z;
+    ``turning_radius`` in metres; ``start`` None or the vehicle's pose (x, y, heading
+    in rad, optionally z); ``end`` ``'closed'``, ``'open'`` or a pose;
+    ``heading_intervals`` None (every heading free) or (n, 2) rows (low, width) in
+    radians, counter-clockwise from low (width 0: fixed, 2 pi: free).  The plan is
+    planar; altitudes only ride along (:meth:`sample`).  The arrays are read-only
+    copies: ``points`` (n, 2) and ``altitudes`` (n,) or None.
     """
 
     points: np.ndarray
@@ -70,11 +72,23 @@ class Problem:
     start: tuple | None = None
     end: object = 'closed'
     heading_intervals: np.ndarray | None = None
+    altitudes: np.ndarray | None = None
 
     def __post_init__(self):
-        points = check_points(self.points).copy()
-        points.flags.writeable = False
+        points = check_points(self.points, altitudes=True).copy()
+        altitudes = self.altitudes
+        if points.shape[1] == 3:
+            points, altitudes = points[:, :2].copy(), points[:, 2].copy()
+        elif altitudes is not None:
+            altitudes = np.array(altitudes, dtype=np.float64)
+            if altitudes.shape != (len(points),) or not np.all(np.isfinite(altitudes)):
+                raise ValueError(f'altitudes must hold {len(points)} finite values; got '
+                                 f'shape {altitudes.shape}')
+        for array in (points, altitudes):
+            if array is not None:
+                array.flags.writeable = False
         object.__setattr__(self, 'points', points)
+        object.__setattr__(self, 'altitudes', altitudes)
         object.__setattr__(self, 'turning_radius', check_turning_radius(self.turning_radius))
         if self.start is not None:
             object.__setattr__(self, 'start', check_pose(self.start, 'start'))
@@ -122,7 +136,9 @@ class Problem:
     def subset(self, keep) -> 'Problem':
         """Return the problem over the targets ``keep`` (indices), same poses and end."""
         intervals = None if self.heading_intervals is None else self.heading_intervals[keep]
-        return Problem(self.points[keep], self.turning_radius, self.start, self.end, intervals)
+        altitudes = None if self.altitudes is None else self.altitudes[keep]
+        return Problem(self.points[keep], self.turning_radius, self.start, self.end, intervals,
+                       altitudes)
 
     # The path.
 
@@ -208,12 +224,12 @@ class Problem:
         legs = dubins_lengths(previous, states, r)
         cost = legs.sum() - legs
         if self.start is not None:
-            start = np.tile(self.start, (len(states), 1))
+            start = np.tile(self.start[:3], (len(states), 1))
             cost += dubins_lengths(start, states, r)
         tail = self.start if self.closed else self.end_pose
         if tail is not None:
             # The path leaves the target before the cut for the start or end pose.
-            cost += dubins_lengths(previous, np.tile(tail, (len(states), 1)), r)
+            cost += dubins_lengths(previous, np.tile(tail[:3], (len(states), 1)), r)
         cut = int(np.argmin(cost))
         return float(cost[cut]), cut
 
@@ -231,8 +247,31 @@ class Problem:
                              initial_headings=chain_headings, **iris)
         return np.asarray(solution.headings[first:first + self.n]), solution
 
+    @property
+    def has_altitudes(self) -> bool:
+        """Return whether the targets or the poses carry a z."""
+        return self.altitudes is not None or any(
+            pose is not None and len(pose) == 4 for pose in (self.start, self.end_pose))
+
     def sample(self, sequence, headings, step: float) -> np.ndarray:
-        """Poses (x, y, heading) every ``step`` metres along the path, through every location."""
-        points, _, chain_headings, _ = self.chain(sequence, headings)
+        """
+        Poses (x, y, heading) every ``step`` metres along the path, through every location.
+
+        With altitudes (:attr:`has_altitudes`) a fourth column holds z, linear in arc
+        length along each leg; a pose without z takes its neighbouring target's (0
+        without target altitudes).
+        """
+        points, _, chain_headings, first = self.chain(sequence, headings)
+        heights = None
+        if self.has_altitudes:
+            targets = np.zeros(self.n) if self.altitudes is None else self.altitudes
+            targets = targets[np.asarray(sequence, dtype=np.int64)]
+            heights = [targets]
+            if self.start is not None:
+                heights.insert(0, [self.start[3] if len(self.start) == 4 else targets[0]])
+            end = self.end_pose
+            if end is not None:
+                heights.append([end[3] if len(end) == 4 else targets[-1]])
+            heights = np.concatenate(heights)
         return tour_poses(points, np.arange(len(points)), chain_headings, self.turning_radius,
-                          step, closed=self.closed)
+                          step, closed=self.closed, altitudes=heights)

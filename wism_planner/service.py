@@ -276,6 +276,7 @@ class PlanningService:
         """
         Queue a target set; returns 'queued', 'waiting', 'duplicate' or 'rejected: <reason>'.
 
+        ``points`` (n, 2), or (n, 3) with the targets' altitudes (carried to the path);
         ``headings`` (n,) are the targets' own (rad; used with ``use_target_headings``).
         Rejected sets (empty, NaN/inf) are logged once and change nothing.  A set that
         needs a pose not received yet (``use_start``, ``end`` 'pose') waits for it
@@ -283,7 +284,7 @@ class PlanningService:
         """
         frame = frame_id or self._parameters['frame_id']
         try:
-            pts = check_points(points)
+            pts = check_points(points, altitudes=True)
             if headings is not None:
                 headings = np.asarray(headings, dtype=np.float64).copy()
                 if headings.shape != (len(pts),) or not np.all(np.isfinite(headings)):

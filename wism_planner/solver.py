@@ -354,11 +354,12 @@ class Tour:
     start: tuple | None = None
     end: object = 'closed'
     heading_intervals: np.ndarray | None = None
+    altitudes: np.ndarray | None = None
 
     def problem(self) -> Problem:
         """Return the problem this tour solves (every input target)."""
         return Problem(self.points, self.turning_radius, self.start, self.end,
-                       self.heading_intervals)
+                       self.heading_intervals, self.altitudes)
 
     def sample(self, step: float) -> np.ndarray:
         """
@@ -367,7 +368,9 @@ class Tour:
         The first row is the start pose (else the first target), the last the end pose,
         the last target (``'open'``) or the first row again (``'closed'``); every
         target and pose is a row, exactly (``step`` inf: nothing else).
-        Yaw is wrapped to [-pi, pi) (``headings`` keep [0, 2 pi)).
+        Yaw is wrapped to [-pi, pi) (``headings`` keep [0, 2 pi)).  With altitudes (targets
+        given with a z column, or poses with a z) a fourth column holds z, linear in arc
+        length between consecutive locations.
         """
         step = float(step)
         if not step > 0.0:
@@ -423,6 +426,7 @@ class Tour:
             'end': self.end if isinstance(self.end, str) else list(self.end),
             'heading_intervals': None if self.heading_intervals is None else
             self.heading_intervals.tolist(),
+            'altitudes': None if self.altitudes is None else self.altitudes.tolist(),
         }
         if step is not None:
             record['path'] = self.sample(step).tolist()
@@ -516,12 +520,13 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
     algorithms, reported as they are when they finish in time).  A phase that cannot
     finish within the budget is cut short, and ``tour.warnings`` says so.
 
-    :param points: (n, 2) target positions in metres, n >= 1.
+    :param points: (n, 2) target positions in metres, n >= 1; (n, 3) adds each target's
+        altitude z, which only rides along (``Tour.sample`` interpolates it).
     :param time_limit: total wall-clock budget in seconds, final IRIS included; required
         (an anytime search has no natural end, unlike ``solve_dtp``, whose optional
         limit only cuts a refinement that ends at ``k_max``).
     :param turning_radius: minimum turning radius in metres.
-    :param start: None, or the vehicle's pose (x, y, heading rad) where the path begins.
+    :param start: None, or the vehicle's pose (x, y, heading rad[, z]) where the path begins.
     :param end: ``'closed'`` (back to the start pose with its heading; without one, a
         closed tour), ``'open'`` (ends at the last target, any heading) or a pose
         (x, y, heading) where the path ends.
@@ -572,7 +577,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
                 warnings=tuple(run.warnings), search_stop_reason=run.search_reason,
                 final_stop_reason=run.final_reason, history=tuple(run.history),
                 start=problem.start, end=problem.end,
-                heading_intervals=problem.heading_intervals)
+                heading_intervals=problem.heading_intervals, altitudes=problem.altitudes)
 
 
 class _Run:
@@ -879,11 +884,11 @@ class _Run:
                 return
         if depot:
             if problem.start is not None:
-                weights[self.n, :self.n] = dubins_lengths(np.tile(problem.start, (self.n, 1)),
-                                                          poses, self.r)
+                weights[self.n, :self.n] = dubins_lengths(
+                    np.tile(problem.start[:3], (self.n, 1)), poses, self.r)
             tail = problem.start if problem.closed else problem.end_pose
             if tail is not None:
-                weights[:self.n, self.n] = dubins_lengths(poses, np.tile(tail, (self.n, 1)),
+                weights[:self.n, self.n] = dubins_lengths(poses, np.tile(tail[:3], (self.n, 1)),
                                                           self.r)
         try:
             tour = solve_atsp(weights, deadline=self.deadline)

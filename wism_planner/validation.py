@@ -172,11 +172,16 @@ def check_nonnegative_number(value, name: str) -> float:
     return Interval(float, 0.0).check(value, name)
 
 
-def check_points(points, name: str = 'points') -> np.ndarray:
-    """Return ``points`` as an (n, 2) float64 array; ValueError naming ``name`` if not valid."""
+def check_points(points, name: str = 'points', altitudes: bool = False) -> np.ndarray:
+    """
+    Return ``points`` as an (n, 2) float64 array; ValueError naming ``name`` if not valid.
+
+    ``altitudes``: an (n, 3) array of x, y, z is accepted too (and returned so).
+    """
     pts = np.asarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ValueError(f'{name} must be an (n, 2) array of x, y; got shape {pts.shape}')
+    if pts.ndim != 2 or pts.shape[1] not in ((2, 3) if altitudes else (2,)):
+        shape = 'an (n, 2) array of x, y' + (' or (n, 3) of x, y, z' if altitudes else '')
+        raise ValueError(f'{name} must be {shape}; got shape {pts.shape}')
     if pts.shape[0] == 0:
         raise ValueError(f'{name} is empty: at least one location is needed')
     finite = np.all(np.isfinite(pts), axis=1)
@@ -232,13 +237,18 @@ def check_heading_intervals(intervals, n: int, name: str = 'heading_intervals') 
 
 
 def check_pose(pose, name: str) -> tuple:
-    """Return ``pose`` as a tuple (x, y, heading) of finite floats; ValueError naming ``name``."""
+    """
+    Return ``pose`` as a tuple of finite floats; ValueError naming ``name``.
+
+    A pose is (x, y, heading) in metres and radians, or (x, y, heading, z).
+    """
     try:
         values = tuple(float(v) for v in pose)
     except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a pose (x, y, heading); got {pose!r}') from None
-    if len(values) != 3:
-        raise ValueError(f'{name} must be a pose (x, y, heading); got {len(values)} values')
+        raise ValueError(f'{name} must be a pose (x, y, heading[, z]); got {pose!r}') from None
+    if len(values) not in (3, 4):
+        raise ValueError(f'{name} must be a pose (x, y, heading[, z]); got {len(values)} '
+                         'values')
     if not all(math.isfinite(v) for v in values):
         raise ValueError(f'{name} must be finite; got {values}')
     if max(abs(values[0]), abs(values[1])) >= MAX_COORDINATE:
