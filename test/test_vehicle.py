@@ -250,3 +250,18 @@ def test_altitudes_ride_along_linear_in_arc_length():
         np.testing.assert_allclose(leg[:, 3], za + (zb - za) * along / along[-1], atol=2e-3)
     flat = plan_tour(points[:, :2], time_limit=0.5, seed=1)
     assert flat.sample(0.1).shape[1] == 3 and flat.altitudes is None
+
+
+@pytest.mark.parametrize('tolerance', [math.pi / 8, math.pi / 2])
+def test_a_tolerance_is_never_longer_than_the_fixed_headings_of_its_order(tolerance):
+    rng = np.random.default_rng(9)
+    n = 30
+    points = rng.uniform(-6.0, 6.0, (n, 2))
+    headings = rng.uniform(0.0, TWO_PI, n)
+    intervals = np.column_stack([headings - tolerance, np.full(n, 2.0 * tolerance)])
+    tour = plan_tour(points, time_limit=1.0, seed=1, start=START, end='open',
+                     heading_intervals=intervals)
+    assert_path(tour, intervals)
+    poses = [START] + [(*points[t], headings[t]) for t in tour.sequence]
+    fixed = sum(dubins_length(a, b) for a, b in zip(poses, poses[1:]))
+    assert tour.cost <= fixed + 1e-9

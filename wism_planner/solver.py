@@ -588,15 +588,23 @@ class _Run:
     phases offer (sequence, headings) candidates and it keeps the shorter.  For a
     vehicle's problem (not :attr:`Problem.plain`) the phases still search closed tours
     (the incumbent above); each tour offered is also made a path
-    (:meth:`Problem.embed`), and the shortest path is the result (``path``).
+    (:meth:`Problem.embed`), and the shortest path is the result (``path``).  A closed
+    path from a start pose is a closed tour through the start's position too: the
+    searched tours hold it as one more location (``depot``), so LKH, the surrogate and
+    the local search see where the path begins.
     """
 
     def __init__(self, problem, time_limit, should_stop, start, on_progress, parameters,
                  method):
         self.problem = problem
+        self.depot = None
         self.points = problem.points
+        if problem.closed and problem.start is not None and problem.n > 3 and \
+                not np.any(np.all(problem.points == problem.start[:2], axis=1)):
+            self.depot = problem.n
+            self.points = np.vstack([problem.points, [problem.start[:2]]])
         self.r = problem.turning_radius
-        self.n = problem.n
+        self.n = len(self.points)
         self.vehicle = not problem.plain
         # The best path of a vehicle's problem: sequence, headings, length, lower bound.
         self.path = None
@@ -688,7 +696,8 @@ class _Run:
         """
         sequence = np.asarray(sequence, dtype=np.int64)
         if self.vehicle:
-            path_sequence, path_headings, path_cost = self.problem.embed(sequence, headings)
+            path_sequence, path_headings, path_cost = self.problem.embed(
+                *self.targets_of(sequence, headings))
             self.offer_path(path_sequence, path_headings, cost=path_cost)
         same = self.sequence is not None and np.array_equal(sequence, self.sequence)
         if same and not lower_bound <= self.lower_bound:
@@ -707,6 +716,13 @@ class _Run:
             self.history.append((self.deadline.elapsed(), cost))
             self.report()
         return True
+
+    def targets_of(self, sequence, headings):
+        """Return a searched tour as the targets' cyclic order from the depot, and headings."""
+        if self.depot is None:
+            return sequence, headings
+        shift = -int(np.flatnonzero(np.asarray(sequence) == self.depot)[0])
+        return np.roll(sequence, shift)[1:], np.roll(headings, shift)[1:]
 
     def cut(self, what):
         """Record that ``what`` did not finish: time ran out, or the caller cancelled."""
@@ -811,20 +827,34 @@ class _Run:
         self.report('final')
         sequence = self.sequence if self.pick is None else self.pick
         limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
+        solution = solved = None
         iris = {'k_max': self.params.final.k_max,
                 'gap_tolerance': self.params.final.gap_tolerance,
                 'time_limit': None if unbounded else max(limit, 1e-4),
                 'should_stop': self.deadline.cancelled}
         if self.vehicle:
-            # IRIS on the whole path: the pick's best path, else the best path so far.
-            if self.pick is None:
-                path_sequence, path_headings = self.path[:2]
-            else:
-                path_sequence, path_headings, _ = self.problem.embed(
-                    sequence, self.inherited_headings(sequence))
-            headings, solution = self.problem.solve_headings(path_sequence, path_headings,
-                                                             **iris)
-            self.offer_path(path_sequence, headings, solution.lower_bound)
+            # IRIS on the whole path: the pick's best path, then, while time is left, the
+            # best path so far (its headings were only moved into their intervals).
+            candidates = [self.path[:2]]
+            if self.pick is not None:
+                candidates.insert(0, self.problem.embed(
+                    *self.targets_of(sequence, self.inherited_headings(sequence)))[:2])
+            for path_sequence, path_headings in candidates:
+                if solution is not None and (np.array_equal(path_sequence, solved) or
+                                             self.deadline.expired()):
+                    continue
+                headings, solution = self.problem.solve_headings(path_sequence, path_headings,
+                                                                 **iris)
+                self.offer_path(path_sequence, headings, solution.lower_bound)
+                if self.problem.heading_intervals is not None:
+                    # Never longer than the same order at the intervals' middle headings
+                    # (the targets' own headings of a tolerance).
+                    middle = self.problem.heading_intervals[path_sequence]
+                    self.offer_path(path_sequence,
+                                    np.mod(middle[:, 0] + 0.5 * middle[:, 1], 2.0 * math.pi))
+                solved = path_sequence
+                iris['time_limit'] = None if unbounded else max(self.deadline.remaining(),
+                                                                1e-4)
         else:
             solution = solve_dtp(self.points, sequence, turning_radius=self.r,
                                  initial_headings=self.inherited_headings(sequence), **iris)
@@ -840,7 +870,7 @@ class _Run:
         was cut, else ``GAP`` only if each ended on the gap).
         """
         self.report('final')
-        orders = list(itertools.permutations(range(self.n)))
+        orders = list(itertools.permutations(range(self.problem.n)))
         reasons = []
         for done, order in enumerate(orders):
             deadline = self.deadline.share(1.0 / (len(orders) - done))
@@ -868,28 +898,26 @@ class _Run:
         """
         self.report('lkh')
         problem = self.problem
-        if self.n > _ATSP_MAX_TARGETS:
-            self.warnings.append(f'fixed headings: {self.n} targets exceed the ATSP limit of '
+        n = problem.n
+        if n > _ATSP_MAX_TARGETS:
+            self.warnings.append(f'fixed headings: {n} targets exceed the ATSP limit of '
                                  f'{_ATSP_MAX_TARGETS}; the Euclidean order is kept')
             return
-        poses = np.column_stack([self.points, problem.intervals()[:, 0]])
+        poses = np.column_stack([problem.points, problem.intervals()[:, 0]])
         depot = not problem.closed or problem.start is not None
-        size = self.n + depot
-        weights = np.zeros((size, size))
-        for row in range(self.n):
-            weights[row, :self.n] = dubins_lengths(np.tile(poses[row], (self.n, 1)), poses,
-                                                   self.r)
+        weights = np.zeros((n + depot, n + depot))
+        for row in range(n):
+            weights[row, :n] = dubins_lengths(np.tile(poses[row], (n, 1)), poses, self.r)
             if self.deadline.expired():
                 self.cut('the fixed-heading ATSP')
                 return
         if depot:
             if problem.start is not None:
-                weights[self.n, :self.n] = dubins_lengths(
-                    np.tile(problem.start[:3], (self.n, 1)), poses, self.r)
+                weights[n, :n] = dubins_lengths(np.tile(problem.start[:3], (n, 1)), poses,
+                                                self.r)
             tail = problem.start if problem.closed else problem.end_pose
             if tail is not None:
-                weights[:self.n, self.n] = dubins_lengths(poses, np.tile(tail[:3], (self.n, 1)),
-                                                          self.r)
+                weights[:n, n] = dubins_lengths(poses, np.tile(tail[:3], (n, 1)), self.r)
         try:
             tour = solve_atsp(weights, deadline=self.deadline)
         except (ImportError, RuntimeError) as error:
@@ -901,11 +929,11 @@ class _Run:
             return
         tour = np.asarray(tour, dtype=np.int64)
         if depot:
-            tour = np.roll(tour, -int(np.flatnonzero(tour == self.n)[0]))[1:]
+            tour = np.roll(tour, -int(np.flatnonzero(tour == n)[0]))[1:]
         self.offer_path(tour, poses[tour, 2] % (2.0 * math.pi))
 
     def solve(self, method, seed):
-        if self.vehicle and self.n <= 3:
+        if self.vehicle and self.problem.n <= 3:
             self.solve_few()
             return
         if self.problem.fixed_headings:
@@ -981,7 +1009,8 @@ class _Run:
     def report_reference(self):
         """Make the reference algorithms' own tour (aa, sa) the path, as they found it."""
         if self.vehicle:
-            sequence, headings, cost = self.problem.embed(self.sequence, self.headings)
+            sequence, headings, cost = self.problem.embed(
+                *self.targets_of(self.sequence, self.headings))
             self.path = (sequence, headings, cost, math.nan)
 
     def counted(self) -> bool:
