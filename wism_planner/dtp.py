@@ -37,9 +37,8 @@ import numpy as np
 
 from .budget import StopReason
 from .dubins import (_atan2, _mod2pi, _sincos, _wrap_pi, batch_lengths, check_turning_radius,
-                     dubins_length,
-                     chord_frame, chord_length, dubins_length_kernel, relative_sincos,
-                     sample_maneuver, TWO_PI)
+                     chord_frame, chord_length, dubins_length, dubins_length_kernel,
+                     relative_sincos, sample_maneuver, TWO_PI)
 from .intervals import dip_kernel
 from .validation import (check_heading_intervals, check_options, check_points, check_sequence,
                          Interval, option)
