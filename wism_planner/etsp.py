@@ -24,12 +24,14 @@ polls the clock and cancellation between them.  ``etsp_sequence`` asks LKH (the
 tour in a child process that is killed at the deadline.
 """
 
+import functools
 import importlib.util
 import math
 import subprocess
 import sys
 import tempfile
 import time
+import warnings
 
 import numba as nb
 import numpy as np
@@ -68,8 +70,20 @@ _NEIGHBOURS = 10
 _CHUNK_STEPS = 2000
 
 
-def _lkh_available():
+#: What a plan without the elkai package loses, said once per process.
+LKH_MISSING = ('the LKH tour needs the elkai package (pip install elkai); without it our own '
+               'Euclidean tour stands in for LKH')
+
+
+def lkh_available() -> bool:
+    """Return whether the elkai package (LKH) can be imported."""
     return importlib.util.find_spec('elkai') is not None
+
+
+@functools.cache
+def warn_lkh_missing() -> None:
+    """Warn (``RuntimeWarning``) that elkai is missing, once per process."""
+    warnings.warn(LKH_MISSING, RuntimeWarning, stacklevel=3)
 
 
 class LkhRun:
@@ -84,8 +98,8 @@ class LkhRun:
 
     def __init__(self, problem: str, n: int, runs: int = 1, deadline: Deadline | None = None,
                  fast: str = ''):
-        if not _lkh_available():
-            raise ImportError('the LKH tour needs the elkai package: pip install elkai')
+        if not lkh_available():
+            raise ImportError(LKH_MISSING)
         self.n = n
         self.deadline = deadline or Deadline()
         self.tour = None

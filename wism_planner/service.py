@@ -34,6 +34,7 @@ import traceback
 
 import numpy as np
 
+from . import etsp
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
@@ -399,6 +400,9 @@ class PlanningService:
     # The worker's side.
 
     def _run(self):
+        if not etsp.lkh_available():
+            # Once, here: every plan would otherwise carry it (rosdep has no key for elkai).
+            self._log('warning', f'{etsp.LKH_MISSING}; in a colcon workspace: pip install elkai')
         if self._warm_up:
             try:
                 seconds = warm_up(self._parameters['method'],

@@ -57,7 +57,7 @@ from .budget import Deadline, StopReason
 from .dtp import IrisParameters, leg_heading_tour, relative_gap, solve_dtp
 from .dubins import dubins_lengths
 from .ea import check_seed, EAParameters, evolve, random_population
-from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp
+from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp, warn_lkh_missing
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
 from .problem import Problem
@@ -790,14 +790,21 @@ class _Run:
     def start_lkh(self, deadline):
         try:
             self._lkh = start_etsp(self.points, deadline=deadline)
-        except ImportError as error:
-            self.warnings.append(f'{error}; our own Euclidean tour is used instead')
+        except ImportError:
+            # A missing extra is the installation's, not this plan's: said once.
+            warn_lkh_missing()
 
     def lkh_tour(self, wait):
         """Return the LKH sequence (from 0) once it arrived, waiting if ``wait``; else None."""
         if self._lkh is None:
             return None
-        tour = self._lkh.wait() if wait else self._lkh.poll()
+        try:
+            tour = self._lkh.wait() if wait else self._lkh.poll()
+        except RuntimeError as error:
+            # A child that died, failed or answered nonsense costs its tour, not the plan.
+            self.close()
+            self.warnings.append(f'LKH failed and was left out: {error}')
+            return None
         if tour is None:
             if wait or self._lkh.deadline.expired():
                 self._lkh.close()
@@ -920,9 +927,12 @@ class _Run:
                 weights[:n, n] = dubins_lengths(poses, np.tile(tail[:3], (n, 1)), self.r)
         try:
             tour = solve_atsp(weights, deadline=self.deadline)
-        except (ImportError, RuntimeError) as error:
-            self.warnings.append(f'fixed headings: LKH failed ({error}); the Euclidean order '
-                                 f'is kept')
+        except ImportError:
+            warn_lkh_missing()
+            return
+        except RuntimeError as error:
+            self.warnings.append(f'fixed headings: LKH failed and was left out ({error}); the '
+                                 'Euclidean order is kept')
             return
         if tour is None:
             self.cut('the fixed-heading ATSP')
@@ -979,8 +989,18 @@ class _Run:
             return
         if method == 'sa':
             samples = self.params.samples
-            result = sampled_tour(self.points, samples, self.r, deadline=self.deadline)
-            if result is None:
+            try:
+                result = sampled_tour(self.points, samples, self.r, deadline=self.deadline)
+                failed = None
+            except (ImportError, RuntimeError) as error:
+                result, failed = None, error
+            if failed is not None:
+                if isinstance(failed, ImportError):
+                    warn_lkh_missing()
+                self.warnings.append(f'LKH failed and was left out: {failed}; sa returns the '
+                                     'incumbent')
+                self.final()
+            elif result is None:
                 self.cut(f'sa with {samples} samples')
                 self.search_reason = self.stop_reason
                 # The incumbent is returned: the time left improves its headings.
