@@ -547,3 +547,70 @@ def test_the_path_carries_the_targets_and_the_start_poses_altitude(ros):
     assert heights[0] == 1.0 and heights[-1] == pytest.approx(5.0)
     assert all(b >= a - 1e-12 for a, b in zip(heights, heights[1:]))
     assert min(heights) == 1.0 and max(heights) == pytest.approx(5.0)
+
+
+def test_a_broken_model_file_stops_the_node_at_once(tmp_path):
+    """model_path naming a text file: exit status 1 within seconds, our words, no traceback."""
+    bad = tmp_path / 'model.npz'
+    bad.write_text('not a model\n')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(private_domain_id()))
+    started = time.monotonic()
+    result = subprocess.run(
+        [sys.executable, '-m', 'wism_planner.node', '--ros-args', '-p', f'model_path:={bad}'],
+        env=env, capture_output=True, text=True, timeout=60.0)
+    assert time.monotonic() - started < 30.0
+    assert result.returncode == 1
+    output = result.stdout + result.stderr
+    assert f'model_path: {bad} is not a model file' in output, output
+    assert 'Traceback' not in output and 'pickled' not in output
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+def test_a_signal_mid_plan_ends_the_node_promptly_and_cleanly(signum):
+    """SIGTERM / SIGINT during a plan with an LKH child: logged, cancelled status, status 0."""
+    domain = private_domain_id()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    node = subprocess.Popen(
+        [sys.executable, '-m', 'wism_planner.node', '--ros-args', '-p', 'time_limit:=30.0',
+         '-p', 'method:=mwism-ea'], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    probe = Probe(context)
+    try:
+        probe.wait_ready(240.0)
+        probe.publish(random_instance(2000, 1.0, seed=7))
+
+        def lkh_children():
+            return [pid for pid in os.listdir('/proc') if pid.isdigit() and
+                    _parent_of(pid) == node.pid]
+
+        assert probe.spin_until(lkh_children, 30.0)
+        children = lkh_children()
+        started = time.monotonic()
+        node.send_signal(signum)
+        output, _ = node.communicate(timeout=30.0)
+        # 0.5 s measured here; the margin only guards against a hang.
+        assert time.monotonic() - started < 3.0
+        assert probe.spin_until(lambda: any(msg.message.startswith('cancelled')
+                                            for _, msg in probe.inbox['status']), 5.0)
+    finally:
+        probe.destroy()
+        rclpy.shutdown(context=context)
+        if node.poll() is None:
+            node.kill()
+            node.communicate()
+    assert node.returncode == 0, output
+    assert f'{signal.Signals(signum).name} received' in output
+    assert 'Traceback' not in output and 'context is invalid' not in output
+    assert not any(os.path.exists(f'/proc/{pid}') and _parent_of(pid) == node.pid
+                   for pid in children)
+
+
+def _parent_of(pid):
+    """Return the parent pid of ``pid`` (Linux /proc), or None once it is gone."""
+    try:
+        stat = FilePath(f'/proc/{pid}/stat').read_text()
+    except OSError:
+        return None
+    return int(stat.rsplit(')', 1)[1].split()[1])

@@ -33,6 +33,7 @@ true length of the best tour so far, non-increasing, last the published path's) 
 """
 
 import math
+import signal
 
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -47,15 +48,17 @@ import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64, Header
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from .service import PARAMETERS, PlanningService
+from .surrogate import ModelFileError
 from .validation import Choice
 
 # Latched outputs: late subscribers get the last tour (nav2 map_server's profile).
@@ -226,19 +229,45 @@ class WismPlannerNode(Node):
         self._service.shutdown()
 
 
+# Seconds between the spin's checks for a signal.
+_SIGNAL_POLL = 0.05
+
+
 def main(args=None) -> None:
-    """Run the node until Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
+    """
+    Run the node until SIGINT (Ctrl-C), SIGTERM or an external shutdown.
+
+    A signal is logged, cancels the running plan (its LKH child killed, its 'cancelled'
+    status published) and ends the process with status 0 within a second.  A
+    ``model_path`` that names no readable model ends it at once with exit status 1: a
+    planner that could only fail is no use to a robot stack that waits on it.
+    """
+    # Our own handlers: rclpy's would shut the context down before the node can say why
+    # and publish the cancelled plan's status.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    received = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda signum, frame: received.append(signum))
     node = None
+    executor = SingleThreadedExecutor()
     try:
         node = WismPlannerNode()
-        rclpy.spin(node)
+        executor.add_node(node)
+        while not received and rclpy.ok():
+            executor.spin_once(timeout_sec=_SIGNAL_POLL)
+        if received:
+            node.get_logger().info(f'{signal.Signals(received[0]).name} received: cancelling '
+                                   'the plan and shutting down')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ModelFileError as error:
+        rclpy.logging.get_logger('wism_planner').fatal(f'model_path: {error}; not starting')
+        raise SystemExit(1) from None
     finally:
         if node is not None:
             node.shutdown()
             node.destroy_node()
+        executor.shutdown()
         rclpy.try_shutdown()
 
 

@@ -37,6 +37,7 @@ import numpy as np
 from . import etsp
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
+from .surrogate import load_model
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
@@ -201,11 +202,16 @@ class PlanningService:
     :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
         before the first real request (which waits for it, queued; its budget starts
         when planning can start).
+    :raises ValueError: on invalid parameters; :class:`~wism_planner.surrogate.ModelFileError`
+        when ``model_path`` names no readable model.
     """
 
     def __init__(self, parameters: dict | None = None, *, on_result=None, on_progress=None,
                  on_log=None, on_status=None, warm_up: bool = True):
         self._parameters = check_parameters(parameters or {})
+        if self._parameters['model_path']:
+            # Read-only: a file that cannot be a model fails here, not in every plan.
+            load_model(self._parameters['model_path'])
         self._on_result = on_result or (lambda request, tour, poses: None)
         self._on_progress = on_progress or (lambda request, event: None)
         self._on_log = on_log or (lambda level, message: None)

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import json
 import math
 from pathlib import Path
+import zipfile
 
 import numba as nb
 import numpy as np
@@ -460,13 +461,23 @@ def load_model(path=None) -> SurrogateModel:
     :raises ModelFileError: if the file is missing, not a model or inconsistent.
     """
     path = DEFAULT_MODEL if path is None else Path(path)
+    if not path.exists():
+        raise ModelFileError(f'model file {path} does not exist')
+    if path.is_dir():
+        raise ModelFileError(f'model file {path} is a folder, not an .npz file')
     try:
+        if not zipfile.is_zipfile(path):
+            raise ModelFileError(f'{path} is not a model file: it is not an .npz archive '
+                                 '(what wism-train fit writes)')
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
     except FileNotFoundError:
         raise ModelFileError(f'model file {path} does not exist') from None
-    except (OSError, ValueError) as error:
-        raise ModelFileError(f'{path} is not a model file (.npz): {error}') from None
+    except (OSError, ValueError, zipfile.BadZipFile) as error:
+        if isinstance(error, ModelFileError):
+            raise
+        raise ModelFileError(f'{path} is a damaged .npz archive ({type(error).__name__}: '
+                             f'{error})') from None
     try:
         header = json.loads(str(arrays['header']))
         if header.get('format') != MODEL_FORMAT:
