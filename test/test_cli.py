@@ -205,8 +205,8 @@ def test_a_failed_write_leaves_no_file(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ['out.json'] and target.read_text() == '{}'
 
 
-def interrupted(command, tmp_path):
-    """Run ``command`` (a wism entry point with arguments), Ctrl-C it once it plans."""
+def interrupted(command, tmp_path, signum=signal.SIGINT):
+    """Run ``command`` (a wism entry point with arguments), signal it once it plans."""
     program = f'import sys; from wism_planner.cli import {command[0]}; ' \
         f'sys.exit({command[0]}({command[1:]!r}))'
     process = subprocess.Popen([sys.executable, '-c', program], stderr=subprocess.PIPE,
@@ -220,17 +220,18 @@ def interrupted(command, tmp_path):
             break
         seen += chunk
     sent = time.monotonic()
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     out, err = process.communicate(timeout=60)
     return process.returncode, time.monotonic() - sent, out.decode(), (seen + err).decode()
 
 
-def test_ctrl_c_keeps_the_best_tour_and_writes_the_outputs(tmp_path):
-    """Ctrl-C while planning: the best tour so far is printed and written; exit 130."""
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_ctrl_c_keeps_the_best_tour_and_writes_the_outputs(tmp_path, signum):
+    """Ctrl-C or SIGTERM while planning: the best tour is printed and written; exit 130, 143."""
     code, seconds, out, err = interrupted(
         ['plan_main', '--random', '150', '--seed', '1', '--time-limit', '60', '--json',
-         'tour.json', '--plot', 'tour.png'], tmp_path)
-    assert code == 130 and seconds < 10.0
+         'tour.json', '--plot', 'tour.png'], tmp_path, signum)
+    assert code == 128 + signum and seconds < 10.0
     assert 'Traceback' not in err and 'interrupted' in err
     record = json.loads((tmp_path / 'tour.json').read_text())
     assert sorted(record['sequence']) == list(range(150))

@@ -122,20 +122,23 @@ _INTERRUPTED = 130
 
 class _Interrupt:
     """
-    Ctrl-C as a stop request while planning, a KeyboardInterrupt before.
+    Ctrl-C (SIGINT) or SIGTERM as a stop request while planning, a KeyboardInterrupt before.
 
-    ``should_stop`` turns True on the first Ctrl-C once ``planning`` is set, so the
-    planner returns its best tour; a second Ctrl-C interrupts at once.
+    ``should_stop`` turns True on the first signal once ``planning`` is set, so the
+    planner returns its best tour; a second one interrupts at once.  ``exit_code`` is
+    what a shell reports for the signal (130, 143).
     """
 
     def __init__(self):
         self.planning = False
         self.requested = False
+        self.exit_code = _INTERRUPTED
 
     def should_stop(self) -> bool:
         return self.requested
 
     def _handle(self, signum, frame):
+        self.exit_code = 128 + signum
         if self.planning and not self.requested:
             self.requested = True
             return
@@ -143,11 +146,13 @@ class _Interrupt:
 
     @contextmanager
     def installed(self):
-        previous = signal.signal(signal.SIGINT, self._handle)
+        previous = {signum: signal.signal(signum, self._handle)
+                    for signum in (signal.SIGINT, signal.SIGTERM)}
         try:
             yield self
         finally:
-            signal.signal(signal.SIGINT, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
 
 
 def _write_atomically(path, write) -> None:
@@ -229,7 +234,7 @@ def dtp_main(argv=None) -> int:
         return 2
     except KeyboardInterrupt:
         print('wism-dtp: interrupted', file=sys.stderr)
-        return _INTERRUPTED
+        return interrupt.exit_code
     line = (f'{len(points)} targets, {args.sequence} sequence: cost {solution.cost:.4f} m, '
             f'lower bound {solution.lower_bound:.4f} m, gap {100 * solution.gap:.3f} %, '
             f'{solution.elapsed:.3f} s (stopped on {solution.stop_reason})')
@@ -267,7 +272,7 @@ def dtp_main(argv=None) -> int:
         print(line)
     if interrupt.requested:
         print('wism-dtp: interrupted: the best headings so far', file=sys.stderr)
-        return _INTERRUPTED
+        return interrupt.exit_code
     return 0
 
 
@@ -393,7 +398,7 @@ def plan_main(argv=None) -> int:
         bar.close()
         if isinstance(error, KeyboardInterrupt):
             print('wism-plan: interrupted before planning', file=sys.stderr)
-            return _INTERRUPTED
+            return interrupt.exit_code
         if isinstance(error, MemoryError):
             error = 'not enough memory for this many targets'
         print(f'wism-plan: error: {error}', file=sys.stderr)
@@ -441,7 +446,7 @@ def plan_main(argv=None) -> int:
         print(tour.summary())
     if interrupt.requested:
         print('wism-plan: interrupted: the best tour so far', file=sys.stderr)
-        return _INTERRUPTED
+        return interrupt.exit_code
     return 0
 
 
