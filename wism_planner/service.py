@@ -100,7 +100,7 @@ PARAMETERS = {
     'use_target_headings': ParameterSpec(False, "Each PoseArray target's orientation is its "
                                          'heading, within heading_tolerance', Flag()),
     'heading_tolerance': ParameterSpec(0.0, 'Allowed deviation from a target heading [rad] '
-                                       '(pi or more: free)', Interval(float, 0.0, 2 * math.pi)),
+                                       '(pi or more: free)', Interval(float, 0.0, 4.0)),
     **_planner_parameters(),
 }
 #: The poses a plan may need, by name: what ``set_pose`` takes and the topics that give them.
