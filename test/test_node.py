@@ -614,3 +614,63 @@ def _parent_of(pid):
     except OSError:
         return None
     return int(stat.rsplit(')', 1)[1].split()[1])
+
+
+def _resident_megabytes():
+    return int(FilePath('/proc/self/statm').read_text().split()[1]) * os.sysconf(
+        'SC_PAGE_SIZE') / 2 ** 20
+
+
+def test_fuzzed_target_sets_each_get_exactly_one_status(ros):
+    """
+    Bursts of odd sets (NaN, inf, 1e300, subnormal, empty, odd frames) and parameter changes.
+
+    The node stays up, every set is answered by exactly one status (planned, cancelled,
+    preempted or rejected) and memory stays flat.
+    """
+    from hypothesis import given, settings, strategies as st
+
+    # Long enough a budget that later sets of a burst arrive while one plans.
+    planner, probe = ros(time_limit=0.3, seed=1)
+    probe.wait_ready()
+    published = []
+    publish = planner._status_publisher.publish
+
+    def counted(msg):
+        published.append(msg.message)
+        publish(msg)
+
+    planner._status_publisher.publish = counted
+    odd = st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, 5e-324, 0.0])
+    coordinate = st.one_of(st.floats(-20.0, 20.0), odd)
+    target_set = st.lists(st.tuples(coordinate, coordinate), max_size=40)
+    frames = st.sampled_from(['map', '', 'odom', 'a/b c', '\u00e9', 'x' * 200])
+    bursts = st.lists(st.tuples(target_set, frames, st.booleans(), st.booleans()),
+                      min_size=1, max_size=4)
+    count = [0]
+    before = _resident_megabytes()
+
+    @settings(max_examples=30, deadline=None, database=None)
+    @given(burst=bursts)
+    def answered(burst):
+        expected = len(published) + len(burst)
+        for points, frame_id, polygon, change in burst:
+            count[0] += 1
+            # A set equal to the last one planned is ignored by design: make each new.
+            points = [(x + 100.0 * count[0] if abs(x) < 1e3 else x, y) for x, y in points]
+            if polygon:
+                # Point32 holds float32: what it cannot hold arrives as infinity.
+                points = [tuple(math.copysign(math.inf, v) if abs(v) > 3e38 else v
+                                for v in point) for point in points]
+            if change:
+                planner.set_parameters([Parameter('time_limit', value=0.3 + 0.01 * (
+                    count[0] % 2))])
+            probe.publish(points, frame_id, polygon=polygon)
+        assert probe.spin_until(lambda: len(published) >= expected, 30.0), published[-5:]
+        probe.spin_for(0.1)
+        assert len(published) == expected, published[-5:]
+
+    answered()
+    probe.spin_for(0.5)
+    assert planner._service._thread.is_alive()
+    assert _resident_megabytes() - before < 100.0

@@ -336,3 +336,19 @@ def test_a_waiting_set_is_replaced_by_a_newer_one_and_planned_on_the_pose(servic
     assert poses[0] == pytest.approx([1.0, 2.0, 0.3]) and poses[-1] == pytest.approx(poses[0])
     assert svc.set_pose('start', (math.nan, 0.0, 0.0)).startswith('rejected')
     assert [s.level for s in recorder.statuses][:2] == ['warn', 'warn']
+
+
+def test_a_queued_set_replaced_before_planning_is_told_so(service):
+    svc, recorder = service({'time_limit': 2.0, 'seed': 1})
+    sets = [np.random.default_rng(k).uniform(-5.0, 5.0, (30 + k, 2)) for k in range(3)]
+    assert svc.submit(sets[0], 'map') == 'queued'
+    deadline = time.perf_counter() + 10.0
+    while not recorder.progress and time.perf_counter() < deadline:
+        time.sleep(0.005)
+    assert svc.submit(sets[1], 'map') == 'queued'
+    assert svc.submit(sets[2], 'map') == 'queued'
+    wait_idle(svc)
+    messages = [(s.message, s.values['targets']) for s in recorder.statuses]
+    assert ('cancelled: preempted by a newer target set before planning', '31') in messages
+    assert ('cancelled: preempted by a newer target set', '30') in messages
+    assert messages[-1] == ('planned', '32') and len(messages) == 3

@@ -316,12 +316,19 @@ class PlanningService:
             missing = [name for name in request.needed_poses() if name not in self._poses]
             if self._current is not None:
                 self._cancel.set()
+            # A set still queued when a newer one comes is never planned: it is told so.
+            replaced = self._pending
+            first = self._waiting is None
             if not missing:
                 self._waiting, self._pending = None, request
                 self._lock.notify_all()
-                return 'queued'
-            first = self._waiting is None
-            self._waiting, self._pending = request, None
+            else:
+                self._waiting, self._pending = request, None
+        if replaced is not None:
+            self._status('warn', 'cancelled: preempted by a newer target set before planning',
+                         targets=len(replaced.points), frame_id=replaced.frame_id)
+        if not missing:
+            return 'queued'
         topics = ' or '.join(POSE_TOPICS[missing[0]])
         if first:
             self._log('warning', f'waiting for the first {missing[0]} pose (topic {topics}) '
