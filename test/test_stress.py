@@ -117,6 +117,17 @@ def test_the_default_at_5000_targets_holds_a_short_budget():
     assert tour.cost <= min(e.best_cost for e in events)
 
 
+def test_a_set_beyond_the_surrogate_keys_is_planned_by_the_default():
+    """60,000 targets (the window keys hold at most 46,340): awism-ea plans them in budget."""
+    points = random_instance(60000, 1.0, seed=5)
+    tour, elapsed, _ = plan(points, 'awism-ea', 1.0)
+    assert elapsed < 1.0 + 1.5
+    assert np.array_equal(np.sort(tour.sequence), np.arange(60000))
+    assert tour.cost >= euclidean_length(points, tour.sequence)
+    with pytest.raises(ValueError, match='too many for the windowed surrogate'):
+        plan_tour(points, time_limit=1.0, method='wism-ea')
+
+
 CANCEL_CASES = [(method, phase) for method in METHODS
                 for phase in METHOD_PHASES[method] or ('after 0.05 s', 'after 0.3 s')]
 

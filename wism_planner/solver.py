@@ -65,7 +65,7 @@ from .surrogate import load_model, SurrogateModel, TourEstimator
 from .threads import ThreadTeam
 from .validation import (check_options, check_positive_number, Flag, Interval,
                          option)
-from .windows import WindowedIris
+from .windows import keys_fit, WindowedIris
 
 METHODS = ('awism-ea', 'wism-ea', 'iwism-ea', 'mwism-ea', 'wiris-ea', 'iris-ea', 'baseline',
            'aa', 'sa')
@@ -1057,8 +1057,8 @@ class _Run:
             # 2-opt on the surrogate from the incumbent: a local optimum in a fraction
             # of a second where the EA from permutations would need minutes.
             self.report('search')
-            improved = surrogate_two_opt(evaluator['surrogate'], self.sequence,
-                                         self.deadline.share(_TWO_OPT_SHARE))
+            improved = self.sequence if evaluator is None else surrogate_two_opt(
+                evaluator['surrogate'], self.sequence, self.deadline.share(_TWO_OPT_SHARE))
             if self.n >= _IRIS_LARGE_N and not self.counted():
                 # At this size the EA barely moves in seconds while IRIS still shortens
                 # the tour by percents: the local search on true lengths and the final
@@ -1223,13 +1223,17 @@ class _Run:
         Return the EA's fitness and a function that ends its threads.
 
         The fitness is the surrogate (the fast path) or an exact evaluation of batches
-        of sequences, shared by ``fitness_threads`` threads.
+        of sequences, shared by ``fitness_threads`` threads.  None for awism-ea on a set
+        too large for the surrogate's window keys (it plans without the EA there).
         """
         fitness = self.params.fitness
         if method in SURROGATE_METHODS:
             model = fitness.model
             if not isinstance(model, SurrogateModel):
                 model = load_model(model)
+            if method == 'awism-ea' and self.n >= _IRIS_LARGE_N and not self.counted() and \
+                    not keys_fit(self.n, model.window_size):
+                return None, lambda: None
             return {'surrogate': TourEstimator(self.points, model, turning_radius=self.r,
                                                cache_size=fitness.cache_size),
                     'scale': self.r}, lambda: None

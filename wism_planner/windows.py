@@ -104,11 +104,18 @@ def window_key_kernel(sequence, start, idx):
     return canonical_key(idx, n)
 
 
+def keys_fit(n: int, window_size: int) -> bool:
+    """Return whether windows of ``window_size`` + 1 of ``n`` targets fit a cache key."""
+    return (window_size + 1) * math.log2(max(n, 2)) < 62
+
+
 def check_key_range(n: int, window_size: int) -> None:
     """Raise ValueError unless windows of ``window_size`` + 1 of ``n`` targets fit a key."""
-    if (window_size + 1) * math.log2(max(n, 2)) >= 62:
-        raise ValueError(f'{n} locations are too many for windows of {window_size + 1} '
-                         'as cache keys')
+    if not keys_fit(n, window_size):
+        most = math.ceil(2.0 ** (62 / (window_size + 1))) - 1
+        raise ValueError(f'{n} targets are too many for the windowed surrogate (windows of '
+                         f'{window_size + 1} as cache keys: at most {most}); method awism-ea '
+                         'or baseline plans them')
 
 
 def new_table(cache_size: int, dtype=np.float64, name: str = 'cache_size') -> tuple:
