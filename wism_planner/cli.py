@@ -96,6 +96,24 @@ def _pose(text, flag):
     return values
 
 
+def _initial(path, points):
+    """Return the --initial JSON record; ValueError unless it is ours and shares a target."""
+    from .problem import Problem
+    from .replan import initial_order
+
+    try:
+        with open(path, encoding='utf-8') as stream:
+            record = json.load(stream)
+        if not isinstance(record, dict):
+            raise ValueError('not a JSON object')
+        _, _, matched = initial_order(Problem(np.asarray(points)[:, :2]), record)
+    except (OSError, ValueError) as error:
+        raise ValueError(f'--initial {path}: not a wism-plan --json record ({error})') from None
+    if not matched:
+        raise ValueError(f'--initial {path}: its tour visits none of these targets')
+    return record
+
+
 def _vehicle(args, points_and_headings):
     """Return (points, start, end, heading_intervals) from the vehicle's flags."""
     points, headings = points_and_headings
@@ -329,6 +347,9 @@ def plan_parser() -> argparse.ArgumentParser:
     parser.add_argument('--end', metavar='closed|open|X,Y,HEADING', default='closed',
                         help='closed: back to the start pose (without one, a closed tour); '
                              'open: end at the last target; a pose: end there (default closed)')
+    parser.add_argument('--initial', metavar='PREVIOUS.json', default=None,
+                        help='replan from an earlier --json output: its order of the targets '
+                             'both share, the new ones inserted where they cost least')
     parser.add_argument('--heading-tolerance', type=float, metavar='RAD', default=None,
                         help="each target's heading from the targets file's heading column "
                              'may be off by this much (default 0: fixed; pi or more: free)')
@@ -376,6 +397,7 @@ def plan_main(argv=None) -> int:
             loaded = read_targets(args.targets, headings=True) if args.targets is not None \
                 else (_load_targets(args, _instance_seed(args)), None)
             points, start, end, intervals = _vehicle(args, loaded)
+            initial = None if args.initial is None else _initial(args.initial, points)
             _check_outputs(args)
             if args.step is not None and not (args.step > 0 and math.isfinite(args.step)):
                 raise ValueError(f'--step must be a positive number of metres; got '
@@ -389,7 +411,8 @@ def plan_main(argv=None) -> int:
             interrupt.planning = True
             tour = plan_tour(points, time_limit=args.time_limit,
                              turning_radius=args.turning_radius, start=start, end=end,
-                             heading_intervals=intervals, method=args.method,
+                             heading_intervals=intervals, initial=initial,
+                             method=args.method,
                              seed=args.seed, on_progress=on_progress,
                              should_stop=interrupt.should_stop, **options)
     except (TargetFileError, ModelFileError, ValueError, MemoryError,

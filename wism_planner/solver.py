@@ -61,6 +61,7 @@ from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp, warn_lk
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
 from .problem import Problem
+from .replan import initial_order, insert_missing
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .threads import ThreadTeam
 from .validation import (check_options, check_positive_number, Flag, Interval,
@@ -409,6 +410,7 @@ class Tour:
             return None if math.isnan(value) else value
 
         record = {
+            'targets': self.points.tolist(),
             'sequence': self.sequence.tolist(), 'headings': self.headings.tolist(),
             'cost': self.cost, 'lower_bound': number(self.lower_bound),
             'gap': number(self.gap), 'estimate': number(self.estimate),
@@ -500,7 +502,8 @@ TICK_SECONDS = 0.1
 
 
 def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=None,
-              end='closed', heading_intervals=None, method: str = DEFAULT_METHOD, seed=None,
+              end='closed', heading_intervals=None, initial=None,
+              method: str = DEFAULT_METHOD, seed=None,
               parameters: PlanParameters | None = None, on_progress=None, should_stop=None,
               **options) -> Tour:
     """
@@ -533,6 +536,14 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
     :param heading_intervals: None, or (n, 2) rows (low, width) of allowed headings
         per target in radians, counter-clockwise from low: width 0 fixes the heading,
         2 pi or more leaves it free.
+    :param initial: None, or where to start from: a :class:`Tour` of an earlier set (or
+        its ``to_dict`` record), whose targets are matched to these by position (within
+        :data:`~wism_planner.replan.MATCH_TOLERANCE` m; it may have more, fewer or other
+        targets), or a permutation of range(n).  Its order less the targets that left,
+        the new ones inserted where they cost the least true length, is the incumbent
+        (the result is never longer); ``awism-ea`` then improves it by the local search
+        on true lengths alone, so the order changes only where that pays.  An earlier
+        tour that shares no target is ignored, with a warning.
     :param method: one of :data:`METHODS`.
     :param seed: int for reproducible runs, None for fresh randomness.
     :param parameters: a :class:`PlanParameters` (None: the defaults); ``options``
@@ -554,10 +565,26 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
     parameters = check_plan_options(method, parameters, options)
     seed = check_seed(seed)
     keep, merged = _merge_duplicates(problem.points, problem.heading_intervals)
+    unique = problem.subset(keep)
+    seed_order = None
+    if initial is not None:
+        order, headings, matched = initial_order(problem, initial)
+        if matched:
+            # Input indices -> unique targets (a duplicate stands for its kept twin).
+            unique_of = np.empty(problem.n, dtype=np.int64)
+            unique_of[keep] = np.arange(len(keep))
+            for duplicate, kept in merged:
+                unique_of[duplicate] = unique_of[kept]
+            _, first = np.unique(unique_of[order], return_index=True)
+            at = np.sort(first)
+            seed_order = insert_missing(unique, unique_of[order][at], headings[at])
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
-    run = _Run(problem.subset(keep), limit, should_stop, t0,
+    run = _Run(unique, limit, should_stop, t0,
                None if method in ('aa', 'sa') else on_progress, parameters, method)
+    run.initial = seed_order
+    if initial is not None and seed_order is None:
+        run.warnings.append('initial shares no target with these: planned from scratch')
     try:
         run.solve(method, seed)
     finally:
@@ -632,6 +659,8 @@ class _Run:
         self._last_report = -math.inf
         self._lkh = None
         self.pick = None
+        # (sequence, headings) of the targets to start from (plan_tour's initial), or None.
+        self.initial = None
 
     # The incumbent and progress.
 
@@ -739,6 +768,25 @@ class _Run:
         """Build the incumbent: our Euclidean tour, its first headings, then quick IRIS ones."""
         sequence = euclidean_tour(self.points, self.deadline.share(_CONSTRUCT_SHARE))
         self.first_headings(sequence)
+        self.quick_headings(sequence)
+
+    def seed_incumbent(self):
+        """Offer the initial order (plan_tour's ``initial``) as the incumbent, quick IRIS too."""
+        sequence, headings = self.initial
+        if self.vehicle:
+            headings = self.problem.clamp(sequence, headings)
+            self.offer_path(sequence, headings)
+            if self.deadline.remaining() >= _QUICK_SECONDS_PER_TARGET * self.n:
+                path_headings, solution = self.problem.solve_headings(
+                    sequence, headings, k_max=_QUICK_K_MAX, gap_tolerance=_QUICK_GAP,
+                    time_limit=max(self.deadline.share(_QUICK_SHARE).remaining(), 1e-4),
+                    should_stop=self.deadline.cancelled)
+                self.offer_path(sequence, path_headings, solution.lower_bound)
+                headings = path_headings
+        if self.depot is not None:
+            sequence = np.concatenate([[self.depot], sequence])
+            headings = np.concatenate([[self.problem.start[2]], headings])
+        self.offer(sequence, headings)
         self.quick_headings(sequence)
 
     def first_headings(self, sequence):
@@ -972,10 +1020,22 @@ class _Run:
             method_wait = 'mwism-ea'
         else:
             method_wait = method
+        if self.initial is not None and method == 'awism-ea':
+            # A replan: the earlier tour, improved where the local search finds a gain.
+            self.seed_incumbent()
+            self.memetic(seed, self.deadline.end - reserve)
+            self.stop_reason = self.search_reason = StopReason.DONE
+            reason = self.final()
+            if reason in (StopReason.CANCELLED, StopReason.TIME_LIMIT):
+                self.stop_reason = reason
+            return
         if method_wait in _LKH_WAIT_SHARE:
             # LKH runs in its child while the incumbent is built.
             self.start_lkh(self.deadline.share(_LKH_WAIT_SHARE[method_wait], reserve))
-        self.construct()
+        if self.initial is None:
+            self.construct()
+        else:
+            self.seed_incumbent()
         if method == 'aa':
             sequence = self.lkh_tour(wait=True)
             if sequence is None:
