@@ -15,6 +15,7 @@
     end: closed                # closed (back to the start pose), open, pose (latest end_pose)
     use_target_headings: false # PoseArray orientations are the targets' headings
     heading_tolerance: 0.0     # rad, allowed deviation from them (pi or more: free)
+    warm_start: true           # plan a set sharing targets with the last tour from that tour
     population_size: 100       # EA population size N (paper)
     tournament_size: 3         # EA tournament size t (paper), <= population_size
     mutation_probability: 0.8  # EA mutation probability p_m (paper)

@@ -674,3 +674,20 @@ def test_fuzzed_target_sets_each_get_exactly_one_status(ros):
     probe.spin_for(0.5)
     assert planner._service._thread.is_alive()
     assert _resident_megabytes() - before < 100.0
+
+
+def test_a_replan_starts_from_the_last_tour(ros):
+    """A set one target larger: planned from the last tour ('warm' in the status), in budget."""
+    planner, probe = ros(time_limit=0.3, seed=1)
+    probe.wait_ready()
+    points = random_instance(60, 1.0, seed=3)
+    probe.publish(points)
+    probe.next_path(1)
+    t_published = probe.publish(np.vstack([points, [[0.5, 0.5]]]))
+    t_path, path, waypoints = probe.next_path(2)
+    # 0.3 s measured here; the margin only guards against a stall.
+    assert t_path - t_published <= 0.3 + 0.5
+    assert len(waypoints.poses) == 61
+    assert probe.spin_until(lambda: len(probe.inbox['status']) >= 2, 5.0)
+    values = {v.key: v.value for v in probe.inbox['status'][-1][1].values}
+    assert values['initial'] == 'warm: the last tour'

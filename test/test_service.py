@@ -352,3 +352,22 @@ def test_a_queued_set_replaced_before_planning_is_told_so(service):
     assert ('cancelled: preempted by a newer target set before planning', '31') in messages
     assert ('cancelled: preempted by a newer target set', '30') in messages
     assert messages[-1] == ('planned', '32') and len(messages) == 3
+
+
+def test_a_set_sharing_targets_with_the_last_tour_starts_from_it(service):
+    """warm_start: a set one target larger is planned from the last tour; off: fresh."""
+    svc, recorder = service({'time_limit': 0.5, 'seed': 1})
+    points = np.random.default_rng(5).uniform(-6.0, 6.0, (40, 2))
+    assert svc.submit(points, 'map') == 'queued'
+    wait_idle(svc)
+    grown = np.vstack([points, [[0.5, 0.5]]])
+    assert svc.submit(grown, 'map') == 'queued'
+    wait_idle(svc)
+    assert svc.submit(grown[::-1], 'odom') == 'queued'
+    wait_idle(svc)
+    svc.set_parameters({'warm_start': False})
+    assert svc.submit(grown[1:], 'map') == 'queued'
+    wait_idle(svc)
+    assert [s.values['initial'] for s in recorder.statuses] == [
+        'fresh', 'warm: the last tour', 'fresh', 'fresh']
+    assert [s.level for s in recorder.statuses] == ['ok'] * 4

@@ -37,6 +37,7 @@ import numpy as np
 from . import etsp
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
+from .replan import match_targets
 from .surrogate import load_model
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
@@ -101,6 +102,8 @@ PARAMETERS = {
                                          'heading, within heading_tolerance', Flag()),
     'heading_tolerance': ParameterSpec(0.0, 'Allowed deviation from a target heading [rad] '
                                        '(pi or more: free)', Interval(float, 0.0, 4.0)),
+    'warm_start': ParameterSpec(True, 'Plan a set that shares targets with the last planned '
+                                'tour (same frame) from that tour', Flag()),
     **_planner_parameters(),
 }
 #: The poses a plan may need, by name: what ``set_pose`` takes and the topics that give them.
@@ -175,8 +178,8 @@ class PlanStatus:
     ``level`` is 'ok' (planned), 'warn' (planned with warnings, or cancelled) or 'error'
     (rejected, or failed); ``message`` starts with 'planned', 'cancelled', 'rejected:'
     or 'failed:'; ``values`` maps names (targets, cost, lower_bound, gap, elapsed,
-    stop_reason, method, frame_id) to their values as text (numbers as Python writes
-    floats: they read back exactly).
+    stop_reason, method, frame_id, start, end, initial: 'fresh' or 'warm: the last tour')
+    to their values as text (numbers as Python writes floats: they read back exactly).
     """
 
     level: str
@@ -225,6 +228,8 @@ class PlanningService:
         # that waits for one.
         self._poses = {}
         self._waiting = None
+        # The last tour planned (not cancelled) and its frame: a warm start's initial.
+        self._last_tour = None
         self._cancel = threading.Event()
         self._stopping = False
         self._ready = threading.Event()
@@ -484,6 +489,11 @@ class PlanningService:
                 self._status('error', f'rejected: {reason}', targets=n,
                              frame_id=request.frame_id)
                 return
+        initial = None
+        if p['warm_start'] and self._last_tour is not None and \
+                self._last_tour[1] == request.frame_id and \
+                np.any(match_targets(self._last_tour[0].points, request.points[:, :2]) >= 0):
+            initial = self._last_tour[0]
         intervals = None
         if p['use_target_headings'] and request.headings is not None:
             tolerance = p['heading_tolerance']
@@ -494,7 +504,7 @@ class PlanningService:
                              turning_radius=p['turning_radius'],
                              start=poses['start'][0] if 'start' in poses else None,
                              end=poses['end'][0] if 'end' in poses else p['end'],
-                             heading_intervals=intervals, method=p['method'],
+                             heading_intervals=intervals, initial=initial, method=p['method'],
                              seed=None if p['seed'] < 0 else p['seed'],
                              parameters=plan_parameters(p), on_progress=on_progress,
                              should_stop=self._cancel.is_set)
@@ -517,7 +527,8 @@ class PlanningService:
                 self._current = None
         elapsed = time.perf_counter() - request.received
         values = {'targets': n, 'frame_id': request.frame_id, 'method': p['method'],
-                  'elapsed': f'{elapsed:.3f}', 'start': tour.start, 'end': tour.end}
+                  'elapsed': f'{elapsed:.3f}', 'start': tour.start, 'end': tour.end,
+                  'initial': 'fresh' if initial is None else 'warm: the last tour'}
         if cancelled:
             self.cancelled += 1
             self._log('info', f'plan for {n} targets cancelled after {elapsed:.2f} s')
@@ -525,6 +536,7 @@ class PlanningService:
                          else 'cancelled', **values)
             return
         self.completed += 1
+        self._last_tour = (tour, request.frame_id)
         try:
             self._on_result(request, tour, poses)
         except Exception:  # noqa: B902 - a failed publish must not stop planning
