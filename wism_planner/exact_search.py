@@ -164,8 +164,14 @@ def _refine(via, h, cost, min_step):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _reheading(pts, tour, pos, head, t, min_step):
-    """Give t its best heading against its two legs (to ``min_step`` rad); the gain (>= 0)."""
+def _reheading(pts, tour, pos, head, t, min_step, fixed):
+    """
+    Give t its best heading against its two legs (to ``min_step`` rad); the gain (>= 0).
+
+    The target ``fixed`` (-1: none) keeps its heading.
+    """
+    if t == fixed:
+        return 0.0
     n = tour.shape[0]
     i = pos[t]
     x = tour[(i - 1) % n]
@@ -181,14 +187,20 @@ def _reheading(pts, tour, pos, head, t, min_step):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _heading_move(pts, tour, pos, head, t, min_step):
+def _heading_move(pts, tour, pos, head, t, min_step, fixed):
     """Re-head t; True if that gained at least _HEADING_GAIN (then its legs changed)."""
-    return _reheading(pts, tour, pos, head, t, min_step) >= _HEADING_GAIN
+    return _reheading(pts, tour, pos, head, t, min_step, fixed) >= _HEADING_GAIN
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _reverse(tour, pos, head, first, last):
-    """Reverse positions first..last (or the other side) and turn their headings by pi."""
+def _reverse(tour, pos, head, first, last, fixed):
+    """
+    Reverse positions first..last (or the other side) and turn their headings by pi.
+
+    Either side gives the same tour (driven the other way round, every leg keeps its
+    length); the shorter is reversed, unless it holds the target ``fixed`` (-1: none),
+    whose heading must not turn.
+    """
     n = tour.shape[0]
     inner = (last - first) % n + 1
     # reverse_stretch reverses the shorter side: that side's headings turn.
@@ -196,6 +208,18 @@ def _reverse(tour, pos, head, first, last):
         start, count = (last + 1) % n, n - inner
     else:
         start, count = first, inner
+    if fixed >= 0 and (pos[fixed] - start) % n < count:
+        start, count = (start + count) % n, n - count
+        for k in range(count // 2):
+            a = (start + k) % n
+            b = (start + count - 1 - k) % n
+            tour[a], tour[b] = tour[b], tour[a]
+            pos[tour[a]] = a
+            pos[tour[b]] = b
+        for k in range(count):
+            t = tour[(start + k) % n]
+            head[t] = _mod2pi(head[t] + PI)
+        return
     for k in range(count):
         t = tour[(start + k) % n]
         head[t] = _mod2pi(head[t] + PI)
@@ -217,11 +241,11 @@ def _oriented_leg(pts, a, ha, b, hb, direction):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _two_opt(pts, tour, pos, head, neighbours, a, touched):
+def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
     """
     Apply the first improving 2-opt move that makes a neighbour adjacent to a.
 
-    ``touched`` receives the move's four ends.
+    ``touched`` receives the move's four ends; ``fixed`` (-1: none) keeps its heading.
     """
     n = tour.shape[0]
     i = pos[a]
@@ -243,27 +267,30 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched):
                 _oriented_leg(pts, b, head[b] + PI, d, head[d], direction)
             if new < old - _EPS:
                 if direction == 1:
-                    _reverse(tour, pos, head, (i + 1) % n, j)
+                    _reverse(tour, pos, head, (i + 1) % n, j, fixed)
                 else:
-                    _reverse(tour, pos, head, j, (i - 1) % n)
+                    _reverse(tour, pos, head, j, (i - 1) % n, fixed)
                 touched[:] = np.array([a, b, c, d, a, c])
                 return True
     return False
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
+def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed):
     """
     Apply the first improving move of the stretch of 1-3 targets starting at a.
 
     The stretch goes between a neighbour c of one of its ends and c's successor,
     either way round; a single target takes its best sampled heading there.
-    ``touched`` receives the targets whose legs changed (6 of them).
+    ``touched`` receives the targets whose legs changed (6 of them).  A stretch that
+    holds ``fixed`` (-1: none) stays where it is.
     """
     n = tour.shape[0]
     first = pos[a]
     for length in range(1, 4):
         if length > n - 3:
+            break
+        if fixed >= 0 and (pos[fixed] - first) % n < length:
             break
         last = (first + length - 1) % n
         p = tour[(first - 1) % n]
@@ -317,11 +344,12 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratch, touched,
-             moves, min_step):
+             moves, min_step, fixed):
     """
     Apply improving moves from active targets; True once none is active.
 
-    ``moves[0]`` counts the moves made (heading moves included).
+    ``moves[0]`` counts the moves made (heading moves included); ``fixed`` (-1: none)
+    keeps its heading.
 
     For each active target: a 2-opt move, else an Or-opt move, else a better
     heading; after a move the targets around its changed legs are re-headed and
@@ -331,14 +359,14 @@ def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratc
         a = next_active(active, cursor)
         if a < 0:
             return True
-        if _two_opt(pts, tour, pos, head, neighbours, a, touched) or \
-                _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched):
+        if _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed) or \
+                _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed):
             for t in touched:
-                _reheading(pts, tour, pos, head, t, min_step)
+                _reheading(pts, tour, pos, head, t, min_step, fixed)
                 active[t] = True
             moves[0] += 1
             continue
-        if _heading_move(pts, tour, pos, head, a, min_step):
+        if _heading_move(pts, tour, pos, head, a, min_step, fixed):
             _activate_around(tour, pos, active, a)
             moves[0] += 1
             continue
@@ -397,7 +425,7 @@ def _double_bridge(tour, pos, state, window, scratch):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, best_cost,
              current, scratch, touched, saved_tour, saved_head, moves, best_tour, best_head,
-             stale):
+             stale, fixed):
     """
     Kick and descend ``kicks`` times; returns (best cost, current cost, new bests).
 
@@ -418,10 +446,10 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
         # The ends of the three new legs.
         for k in (0, 1, v - u, v - u + 1, v, v + 1):
             t = tour[(start + k) % n]
-            _reheading(pts, tour, pos, head, t, _SEARCH_STEP)
+            _reheading(pts, tour, pos, head, t, _SEARCH_STEP, fixed)
             active[t] = True
         while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
-                           touched, moves, _SEARCH_STEP):
+                           touched, moves, _SEARCH_STEP, fixed):
             pass
         cost = _tour_cost(pts, tour, head)
         stale[0] += 1
@@ -459,9 +487,12 @@ class SearchResult(NamedTuple):
 
 def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
                  deadline: Deadline | None = None, seed=None, iterate: bool = True,
-                 max_kicks: int | None = None, polish: bool = True) -> SearchResult:
+                 max_kicks: int | None = None, polish: bool = True,
+                 fixed: int | None = None) -> SearchResult:
     """
     Return the tour (``headings`` in sequence order) improved on true lengths.
+
+    ``fixed``: the index of a target whose heading stays as given (a start pose).
 
     Descends to a local optimum of the 2-opt, Or-opt and heading moves and then, with
     ``iterate``, kicks and descends again until ``deadline`` expires (or after
@@ -490,6 +521,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     start_cost = _tour_cost(pts, tour, head)
     start_tour, start_head = tour.copy(), head.copy()
     moves = np.zeros(1, dtype=np.int64)
+    fixed = -1 if fixed is None else int(fixed)
     t0 = time.perf_counter()
 
     def converge(min_step, until):
@@ -497,7 +529,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         swept_at = -1
         while not until.expired():
             if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS,
-                        scratch, touched, moves, min_step):
+                        scratch, touched, moves, min_step, fixed):
                 # A target is left inactive when only a neighbour's heading moved a
                 # little: sweep all until one whole sweep makes no move.
                 if moves[0] == swept_at:
@@ -528,7 +560,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
             cost, current, more = _iterate(pts, tour, pos, head, neighbours, active, cursor,
                                            chunk, state, cost, current, scratch, touched,
                                            saved_tour, saved_head, moves, best_tour, best_head,
-                                           stale)
+                                           stale, fixed)
             kept += more
             kicks += chunk
         tour, head = best_tour, best_head
@@ -549,23 +581,27 @@ def next_round(deadline: Deadline, round_seconds: float) -> Deadline:
 
 
 def search_round(points, sequence, headings, turning_radius: float, deadline: Deadline,
-                 seed=None, timed: bool = True) -> tuple[DTPSolution, SearchResult]:
+                 seed=None, timed: bool = True, fixed: int | None = None,
+                 heading_intervals=None) -> tuple[DTPSolution, SearchResult]:
     """
     Return (IRIS solution, search result) of one round on the tour, within ``deadline``.
 
     IRIS re-heads ``sequence`` globally from ``headings`` (its bound holds for that
     sequence), then :func:`improve_tour` goes on from its headings.  Untimed
     (``timed`` False: a result that must not depend on timing), IRIS runs to its gap
-    and the local search only descends.
+    and the local search only descends.  ``heading_intervals`` (points order) bound
+    IRIS's headings; the target ``fixed`` keeps its heading in the local search.
     """
     limit = max(_ROUND_IRIS_SHARE * deadline.remaining(), 1e-4) if timed else None
     solution = solve_dtp(points, sequence, turning_radius=turning_radius, k_max=_ROUND_K_MAX,
                          gap_tolerance=_ROUND_GAP, time_limit=limit,
-                         should_stop=deadline.cancelled, initial_headings=headings)
+                         should_stop=deadline.cancelled, initial_headings=headings,
+                         heading_intervals=heading_intervals)
     # Its headings are rough (_SEARCH_STEP): the next round's IRIS, or the planner's
     # final one, re-heads the tour.
     result = improve_tour(points, sequence, solution.headings, turning_radius,
-                          deadline=deadline, seed=seed, iterate=timed, polish=False)
+                          deadline=deadline, seed=seed, iterate=timed, polish=False,
+                          fixed=fixed)
     return solution, result
 
 
@@ -580,9 +616,12 @@ class BackgroundSearch:
     """
 
     def __init__(self, points, turning_radius: float, sequence, headings, cost: float,
-                 end: float, seed=None, round_seconds: float = 0.5):
+                 end: float, seed=None, round_seconds: float = 0.5, fixed: int | None = None,
+                 heading_intervals=None):
         self._points = points
         self._r = turning_radius
+        # search_round's: the target whose heading stays, the headings IRIS may take.
+        self._constraints = {'fixed': fixed, 'heading_intervals': heading_intervals}
         self._start = (np.array(sequence), np.array(headings), float(cost))
         self._posted = None
         self._fresh = None
@@ -624,7 +663,7 @@ class BackgroundSearch:
                     sequence, headings, cost = posted
                 _, result = search_round(self._points, sequence, headings, self._r,
                                          next_round(self._deadline, self._round_seconds),
-                                         self._rng)
+                                         self._rng, **self._constraints)
                 # Never longer than the round's IRIS tour, which is never longer than
                 # the start.
                 if result.cost < cost:

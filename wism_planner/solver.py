@@ -632,6 +632,12 @@ class _Run:
             self.points = np.vstack([problem.points, [problem.start[:2]]])
         self.r = problem.turning_radius
         self.n = len(self.points)
+        # The searched tours' heading intervals (None: all free): the targets', and the
+        # depot's fixed start heading.
+        self.proxy_intervals = problem.heading_intervals
+        if self.depot is not None:
+            self.proxy_intervals = np.vstack([problem.intervals(),
+                                              [[problem.start[2] % (2.0 * math.pi), 0.0]]])
         self.vehicle = not problem.plain
         # The best path of a vehicle's problem: sequence, headings, length, lower bound.
         self.path = None
@@ -724,6 +730,10 @@ class _Run:
         bound is not the path's: it is not passed on).
         """
         sequence = np.asarray(sequence, dtype=np.int64)
+        if self.depot is not None:
+            # The depot is the start pose: its heading is the start's.
+            headings = np.array(headings, dtype=np.float64)
+            headings[sequence == self.depot] = self.problem.start[2]
         if self.vehicle:
             path_sequence, path_headings, path_cost = self.problem.embed(
                 *self.targets_of(sequence, headings))
@@ -808,6 +818,7 @@ class _Run:
                 self.deadline.remaining() < _QUICK_SECONDS_PER_TARGET * self.n:
             return False
         solution = solve_dtp(self.points, sequence, turning_radius=self.r, k_max=_QUICK_K_MAX,
+                             heading_intervals=self.proxy_intervals,
                              gap_tolerance=_QUICK_GAP,
                              time_limit=max(self.deadline.share(share).remaining(), 1e-4),
                              should_stop=self.deadline.cancelled,
@@ -1176,7 +1187,8 @@ class _Run:
                 self.params.memetic.threads > 1:
             helper = BackgroundSearch(self.points, self.r, self.sequence, self.headings,
                                       self.cost, ea_end, np.random.SeedSequence(seed).spawn(4)[3],
-                                      _MEMETIC_ROUND_SECONDS)
+                                      _MEMETIC_ROUND_SECONDS, fixed=self.depot,
+                                      heading_intervals=self.proxy_intervals)
 
         def take_helper():
             # The background search's newest tour, for the incumbent only: with e elite
@@ -1265,7 +1277,8 @@ class _Run:
         while not deadline.expired():
             rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
             solution, result = search_round(self.points, sequence, headings, self.r, rounds,
-                                            rng, timed=not counted)
+                                            rng, timed=not counted, fixed=self.depot,
+                                            heading_intervals=self.proxy_intervals)
             self.offer(sequence, solution.headings, solution.lower_bound)
             self.offer(result.sequence, result.headings)
             sequence, headings = result.sequence, result.headings
