@@ -35,9 +35,9 @@ import traceback
 import numpy as np
 
 from . import etsp
+from .replan import match_targets
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
-from .replan import match_targets
 from .surrogate import load_model
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
