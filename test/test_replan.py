@@ -105,7 +105,8 @@ def test_an_unrelated_tour_falls_back_to_a_fresh_plan(earlier):
     points = np.random.default_rng(9).uniform(50.0, 60.0, (20, 2))
     tour = plan_tour(points, time_limit=0.3, seed=1, initial=earlier)
     assert sorted(tour.sequence.tolist()) == list(range(20))
-    assert any('planned from scratch' in warning for warning in tour.warnings)
+    assert any('shares 0 of 20 targets: planned from scratch' in warning
+               for warning in tour.warnings)
 
 
 @pytest.mark.parametrize('initial', [[0, 1, 2], [0, 0, 1, 2, 3, 4], [0.5, 1, 2, 3, 4, 5],

@@ -34,6 +34,14 @@ from .validation import check_points, check_sequence
 MATCH_TOLERANCE = 1e-6
 # Headings tried per circle for an inserted target.
 _INSERT_HEADINGS = 8
+# A replan inserts at most this many new targets, or half of them, into the earlier tour;
+# each insertion costs O(n) Dubins lengths, and a set mostly new is better planned fresh.
+_INSERT_MAX = 10
+
+
+def seedable(shared: int, n: int) -> bool:
+    """Return whether a set of ``n`` targets, ``shared`` of them known, starts from the tour."""
+    return shared > 0 and n - shared <= max(_INSERT_MAX, n // 2)
 
 
 def match_targets(old_points, new_points, tolerance: float = MATCH_TOLERANCE) -> np.ndarray:

@@ -35,7 +35,7 @@ import traceback
 import numpy as np
 
 from . import etsp
-from .replan import match_targets
+from .replan import match_targets, seedable
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
 from .surrogate import load_model
@@ -491,8 +491,8 @@ class PlanningService:
                 return
         initial = None
         if p['warm_start'] and self._last_tour is not None and \
-                self._last_tour[1] == request.frame_id and \
-                np.any(match_targets(self._last_tour[0].points, request.points[:, :2]) >= 0):
+                self._last_tour[1] == request.frame_id and seedable(int(np.sum(match_targets(
+                    self._last_tour[0].points, request.points[:, :2]) >= 0)), n):
             initial = self._last_tour[0]
         intervals = None
         if p['use_target_headings'] and request.headings is not None:

@@ -61,7 +61,7 @@ from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp, warn_lk
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
 from .problem import Problem
-from .replan import initial_order, insert_missing
+from .replan import initial_order, insert_missing, seedable
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .threads import ThreadTeam
 from .validation import (check_options, check_positive_number, Flag, Interval,
@@ -543,7 +543,8 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
         the new ones inserted where they cost the least true length, is the incumbent
         (the result is never longer); ``awism-ea`` then improves it by the local search
         on true lengths alone, so the order changes only where that pays.  An earlier
-        tour that shares no target is ignored, with a warning.
+        tour that shares fewer than half of the targets (and more than 10 are new) is
+        ignored, with a warning.
     :param method: one of :data:`METHODS`.
     :param seed: int for reproducible runs, None for fresh randomness.
     :param parameters: a :class:`PlanParameters` (None: the defaults); ``options``
@@ -567,6 +568,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
     keep, merged = _merge_duplicates(problem.points, problem.heading_intervals)
     unique = problem.subset(keep)
     seed_order = None
+    shared = 0
     if initial is not None:
         order, headings, matched = initial_order(problem, initial)
         if matched:
@@ -577,14 +579,17 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
                 unique_of[duplicate] = unique_of[kept]
             _, first = np.unique(unique_of[order], return_index=True)
             at = np.sort(first)
-            seed_order = insert_missing(unique, unique_of[order][at], headings[at])
+            shared = len(at)
+            if seedable(shared, unique.n):
+                seed_order = insert_missing(unique, unique_of[order][at], headings[at])
     # 'aa' and 'sa' report no progress: their result may be longer than the incumbent,
     # whose cost the progress stream is.
     run = _Run(unique, limit, should_stop, t0,
                None if method in ('aa', 'sa') else on_progress, parameters, method)
     run.initial = seed_order
     if initial is not None and seed_order is None:
-        run.warnings.append('initial shares no target with these: planned from scratch')
+        run.warnings.append(f'initial shares {shared} of {unique.n} targets: planned from '
+                            'scratch')
     try:
         run.solve(method, seed)
     finally:
