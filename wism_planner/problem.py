@@ -123,7 +123,7 @@ class Problem:
 
     @property
     def fixed_headings(self) -> bool:
-        """Whether every target's heading is fixed (then the problem is an ATSP)."""
+        """Return whether every target's heading is fixed (then the problem is an ATSP)."""
         return self.heading_intervals is not None and bool(
             np.all(self.heading_intervals[:, 1] <= 0.0))
 
@@ -153,12 +153,10 @@ class Problem:
         sequence = np.asarray(sequence, dtype=np.int64)
         points = [self.points[sequence]]
         intervals = [self.intervals()[sequence]]
-        fixed = []
         first = 0
         if self.start is not None:
             points.insert(0, np.array([self.start[:2]]))
             intervals.insert(0, np.array([[self.start[2] % TWO_PI, 0.0]]))
-            fixed.append(self.start[2])
             first = 1
         end = self.end_pose
         if end is not None:
