@@ -34,6 +34,7 @@ import time
 import numpy as np
 
 from wism_planner.instances import random_instance
+from wism_planner.problem import tolerance_intervals
 from wism_planner.solver import plan_tour, warm_up
 
 TOLERANCES = {'0': 0.0, 'pi/8': math.pi / 8, 'pi/2': math.pi / 2, 'free': None}
@@ -50,7 +51,7 @@ def problem(n, density, instance, mode, tolerance):
     intervals = None
     if tolerance is not None:
         headings = np.random.default_rng(1000 + instance).uniform(0.0, 2.0 * math.pi, n)
-        intervals = np.column_stack([headings - tolerance, np.full(n, 2.0 * tolerance)])
+        intervals = tolerance_intervals(headings, tolerance)
     return {'points': points, 'start': start, 'end': end, 'heading_intervals': intervals}
 
 

@@ -36,6 +36,7 @@ import numpy as np
 from .dtp import IrisParameters, solve_dtp
 from .etsp import etsp_sequence
 from .instances import random_instance, read_targets, TargetFileError
+from .problem import Problem, tolerance_intervals
 
 
 def _targets_arguments(parser, seed_help):
@@ -98,7 +99,6 @@ def _pose(text, flag):
 
 def _initial(path, points):
     """Return the --initial JSON record; ValueError unless it is ours and shares a target."""
-    from .problem import Problem
     from .replan import initial_order
 
     try:
@@ -129,8 +129,7 @@ def _vehicle(args, points_and_headings):
     intervals = None
     if headings is not None:
         tolerance = tolerance or 0.0
-        intervals = np.column_stack([headings - tolerance,
-                                     np.full(len(headings), 2.0 * tolerance)])
+        intervals = tolerance_intervals(headings, tolerance)
     return points, start, end, intervals
 
 

@@ -43,6 +43,12 @@ from .validation import check_heading_intervals, check_points, check_pose
 END_MODES = ('closed', 'open')
 
 
+def tolerance_intervals(headings, tolerance: float) -> np.ndarray:
+    """Return the (n, 2) heading intervals ``headings`` +- ``tolerance`` (rad) as (low, width)."""
+    headings = np.asarray(headings, dtype=np.float64)
+    return np.column_stack([headings - tolerance, np.full(len(headings), 2.0 * tolerance)])
+
+
 def check_end(end):
     """Return ``end`` as ``'closed'``, ``'open'`` or a pose tuple; ValueError naming ``end``."""
     if isinstance(end, str):

@@ -35,6 +35,7 @@ import traceback
 import numpy as np
 
 from . import etsp
+from .problem import tolerance_intervals
 from .replan import match_targets, seedable
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
                      warm_up)
@@ -497,8 +498,7 @@ class PlanningService:
         intervals = None
         if p['use_target_headings'] and request.headings is not None:
             tolerance = p['heading_tolerance']
-            intervals = np.column_stack([request.headings - tolerance,
-                                         np.full(n, 2.0 * tolerance)])
+            intervals = tolerance_intervals(request.headings, tolerance)
         try:
             tour = plan_tour(request.points, time_limit=budget,
                              turning_radius=p['turning_radius'],

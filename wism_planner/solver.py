@@ -60,7 +60,7 @@ from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp, warn_lkh_missing
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
-from .problem import Problem
+from .problem import Problem, tolerance_intervals
 from .replan import initial_order, insert_missing, seedable
 from .surrogate import load_model, SurrogateModel, TourEstimator
 from .threads import ThreadTeam
@@ -1014,10 +1014,10 @@ class _Run:
             # An ATSP: neither a surrogate nor IRIS has anything to choose.
             self.construct()
             self.solve_atsp()
-            path = self.path
-            self.path = (*path[:3], path[2])
+            # Every heading is given: the path's length is its lower bound.
+            self.path = (*self.path[:3], self.path[2])
             if self.stop_reason == StopReason.DONE:
-                self.stop_reason = self.search_reason = StopReason.DONE
+                self.search_reason = StopReason.DONE
             return
         if self.n <= 3:
             # One closed sequence (up to reversal, which keeps costs): IRIS alone.
@@ -1349,23 +1349,17 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     t0 = time.perf_counter()
     # Enough targets for every kernel: the surrogate's 2-opt needs 4 w + 2.
     points = np.random.default_rng(0).uniform(-3.0, 3.0, (16, 2))
-    options = {'max_generations': 1} if method in EA_METHODS else {}
+    options = {} if method in ('aa', 'sa') else {'seed': 0, 'k_max': 8}
+    if method in EA_METHODS:
+        options['max_generations'] = 1
     if model is not None and method in SURROGATE_METHODS:
         options['model'] = model
-    if method in ('aa', 'sa'):
-        tour = plan_tour(points, time_limit=60.0, method=method)
-    else:
-        tour = plan_tour(points, time_limit=60.0, method=method, seed=0, k_max=8, **options)
+    tour = plan_tour(points, time_limit=60.0, method=method, **options)
     # The vehicle's path: IRIS over intervals and poses, open; and up to three targets.
-    intervals = np.column_stack([np.zeros(len(points)), np.full(len(points), 1.0)])
+    intervals = tolerance_intervals(np.zeros(len(points)), 0.5)
     for subset in (points, points[:3]):
-        if method in ('aa', 'sa'):
-            plan_tour(subset, time_limit=60.0, method=method, start=(0.0, 0.0, 0.0),
-                      end='open', heading_intervals=intervals[:len(subset)])
-        else:
-            plan_tour(subset, time_limit=60.0, method=method, seed=0, k_max=8,
-                      start=(0.0, 0.0, 0.0), end='open',
-                      heading_intervals=intervals[:len(subset)], **options)
+        plan_tour(subset, time_limit=60.0, method=method, start=(0.0, 0.0, 0.0), end='open',
+                  heading_intervals=intervals[:len(subset)], **options)
     if method == 'awism-ea':
         # Its kicks (a capped run above only descends).
         improve_tour(points, tour.sequence, tour.headings, deadline=Deadline(60.0),
