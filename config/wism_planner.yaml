@@ -28,3 +28,4 @@
     local_search_share: 0.75   # awism-ea: share of the search for true-length local search
     threads: 1                 # awism-ea: 2 runs that local search beside the EA as well
     samples: 8                 # headings per target of method sa
+    stall_time: 0.0            # s without a shorter tour that ends the search; 0: off

@@ -114,6 +114,40 @@ def dense_optimum(points, sequence, turning_radius, k, closed=True, intervals=No
     return float(np.min(cost[:, :, None] + weights[-1][None, :, :], axis=1).diagonal().min())
 
 
+def chain_of(points, intervals, sequence, start, end):
+    """Return the path's locations and intervals for ``sequence`` (the oracle's own)."""
+    import numpy as np
+
+    free = np.array([[0.0, 2.0 * np.pi]])
+    locations = [np.asarray(points, dtype=float)[list(sequence)]]
+    bounds = [free.repeat(len(sequence), 0) if intervals is None else
+              np.asarray(intervals, dtype=float)[list(sequence)]]
+    if start is not None:
+        locations.insert(0, np.array([start[:2]]))
+        bounds.insert(0, np.array([[start[2], 0.0]]))
+    if not isinstance(end, str):
+        locations.append(np.array([end[:2]]))
+        bounds.append(np.array([[end[2], 0.0]]))
+    return np.vstack(locations), np.vstack(bounds)
+
+
+def brute_force(points, start, end, intervals, k=72):
+    """Return the best path over every order and k headings per target (feasible)."""
+    import itertools
+    import math
+
+    import numpy as np
+
+    best = math.inf
+    for order in itertools.permutations(range(len(points))):
+        if end == 'closed' and start is None and order[0] != 0:
+            continue
+        locations, bounds = chain_of(points, intervals, order, start, end)
+        best = min(best, dense_optimum(locations, np.arange(len(locations)), 1.0, k,
+                                       closed=end == 'closed', intervals=bounds))
+    return best
+
+
 def private_domain_id() -> int:
     """Return a ROS domain id of this process's own (1..100), away from the default 0."""
     return 1 + os.getpid() % 100

@@ -54,7 +54,7 @@ def test_small_instances_are_solved_without_the_ea(n, scale):
     """2 and 3 targets: one sequence up to reversal; IRIS brackets the dense optimum."""
     points = np.random.default_rng(n).normal(size=(n, 2)) * scale
     tour = plan_tour(points, time_limit=5.0)
-    assert tour.generations == 0 and tour.stop_reason in ('gap', 'k_max')
+    assert tour.generations == 0 and tour.stop_reason == 'optimal'
     reference = dense_optimum(points, tour.sequence, 1.0, 360)
     assert tour.lower_bound <= reference + 1e-9
     assert tour.cost <= dense_optimum(points, tour.sequence, 1.0, 64) + 1e-9

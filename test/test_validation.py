@@ -178,12 +178,12 @@ def test_cross_constraints_name_both_options():
 
 def test_options_of_other_methods_are_refused_as_keywords_not_in_the_object():
     points = random_instance(6, 1.0, seed=0)
-    with pytest.raises(ValueError, match="unknown option.*'sa'.*valid: samples$"):
+    with pytest.raises(ValueError, match="unknown option.*'sa'.*valid: samples, stall_time$"):
         plan_tour(points, time_limit=1.0, method='sa', population_size=50)
     # The object holds every option; a method reads its own (here: the final IRIS's).
     parameters = PlanParameters().replace(population_size=50, k_max=8)
     tour = plan_tour(points, time_limit=1.0, method='baseline', parameters=parameters)
-    assert tour.parameters == {'k_max': 8, 'gap_tolerance': 1e-3}
+    assert tour.parameters == {'k_max': 8, 'gap_tolerance': 1e-3, 'stall_time': 0.0}
 
 
 def test_solve_dtp_and_plan_tour_agree_on_k_max():

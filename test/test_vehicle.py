@@ -21,7 +21,7 @@ import time
 import numpy as np
 import pytest
 
-from support import dense_optimum
+from support import brute_force, chain_of, dense_optimum
 from wism_planner import plan_tour, solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.solver import METHODS, warm_up
@@ -30,33 +30,6 @@ START = (0.3, -0.4, 2.0)
 END_POSE = (1.5, 1.0, 4.0)
 END_MODES = ('closed', 'open', END_POSE)
 TWO_PI = 2.0 * math.pi
-
-
-def chain_of(points, intervals, sequence, start, end):
-    """Return the path's locations and intervals for ``sequence`` (the oracle's own)."""
-    free = np.array([[0.0, TWO_PI]])
-    locations = [np.asarray(points, dtype=float)[list(sequence)]]
-    bounds = [free.repeat(len(sequence), 0) if intervals is None else
-              np.asarray(intervals, dtype=float)[list(sequence)]]
-    if start is not None:
-        locations.insert(0, np.array([start[:2]]))
-        bounds.insert(0, np.array([[start[2], 0.0]]))
-    if not isinstance(end, str):
-        locations.append(np.array([end[:2]]))
-        bounds.append(np.array([[end[2], 0.0]]))
-    return np.vstack(locations), np.vstack(bounds)
-
-
-def brute_force(points, start, end, intervals, k=72):
-    """Return the best path over every order and k headings per target (feasible)."""
-    best = math.inf
-    for order in itertools.permutations(range(len(points))):
-        if end == 'closed' and start is None and order[0] != 0:
-            continue
-        locations, bounds = chain_of(points, intervals, order, start, end)
-        best = min(best, dense_optimum(locations, np.arange(len(locations)), 1.0, k,
-                                       closed=end == 'closed', intervals=bounds))
-    return best
 
 
 def path_legs(tour):

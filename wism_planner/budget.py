@@ -89,18 +89,22 @@ class StopReason(str, Enum):
     """
     Why a search or an IRIS run ended (a ``str``: compares equal to its value).
 
-    ``EXACT``: one target, nothing to search.  ``DONE``: the method finished its own
-    work (``'aa'``, ``'sa'``).  ``GAP``, ``K_MAX``: IRIS reached ``gap_tolerance`` or
-    ``k_max``.  ``GENERATIONS``, ``EVALUATIONS``: the EA's caps.  ``TIME_LIMIT``: the
-    budget ran out.  ``CANCELLED``: ``should_stop`` turned True.
+    ``EXACT``: one target, nothing to search.  ``OPTIMAL``: every sequence was bounded
+    and the result is within ``gap_tolerance`` of all of them (small sets).  ``DONE``:
+    the method finished its own work (``'aa'``, ``'sa'``).  ``GAP``, ``K_MAX``: IRIS
+    reached ``gap_tolerance`` or ``k_max``.  ``GENERATIONS``, ``EVALUATIONS``: the EA's
+    caps.  ``STALLED``: ``stall_time`` seconds passed without a shorter tour.
+    ``TIME_LIMIT``: the budget ran out.  ``CANCELLED``: ``should_stop`` turned True.
     """
 
     EXACT = 'exact'
+    OPTIMAL = 'optimal'
     DONE = 'done'
     GAP = 'gap'
     K_MAX = 'k_max'
     GENERATIONS = 'generations'
     EVALUATIONS = 'evaluations'
+    STALLED = 'stalled'
     TIME_LIMIT = 'time_limit'
     CANCELLED = 'cancelled'
 

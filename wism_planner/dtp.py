@@ -735,13 +735,15 @@ def relative_gap(cost: float, lower: float) -> float:
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds):
+def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff):
     """
     IRIS without a clock (unit radius): refine until the gap or ``k_max``, all in numba.
 
     The loop of :func:`solve_dtp` without its time checks, on the same kernels;
     ``incumbent`` holds the headings of a known tour (inside ``bounds``) or is empty;
-    ``bounds`` (n, 2) the allowed headings (low, width) of each location.  Returns (cost,
+    ``bounds`` (n, 2) the allowed headings (low, width) of each location; once the lower
+    bound reaches ``cutoff`` (inf: never) it stops: the sequence cannot beat a tour that
+    long.  Returns (cost,
     lower bound, headings, intervals, max intervals, resolution, iterations, and
     whether it stopped on the gap).
     """
@@ -758,11 +760,15 @@ def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds):
             _update_edges(edges, offsets, rows, points, starts, widths, counts, dirty, closed)
             lower = max(lower, _shortest_walk(edges, offsets, rows, counts, closed, choice))
             iterations += 1
+            if lower >= cutoff:
+                break
             starts, widths, dirty, rows, offsets, edges = _grown(
                 starts, widths, dirty, counts, rows, offsets, edges, closed)
             if _split_selected(starts, widths, counts, dirty, choice, TWO_PI / resolution,
                                closed) == 0:
                 break
+        if lower >= cutoff:
+            break
         cost, headings = _upper_bound(points, starts, widths, counts, choice, closed, best,
                                       bounds)
         if cost < best_cost:
@@ -829,7 +835,8 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
     if time_limit is None and should_stop is None:
         incumbent = _NO_HEADINGS if best_headings is None else best_headings
         cost, lower, headings, intervals, max_intervals, resolution, iterations, on_gap = \
-            iris_kernel(unit, closed, int(k_max), float(gap_tolerance), incumbent, bounds)
+            iris_kernel(unit, closed, int(k_max), float(gap_tolerance), incumbent, bounds,
+                        np.inf)
         return _solution(seq, headings, cost * r, min(lower, cost) * r, closed, r, intervals,
                          max_intervals, resolution, iterations, t0,
                          StopReason.GAP if on_gap else StopReason.K_MAX)

@@ -45,9 +45,10 @@ budget: the EA stops early enough for the final IRIS to finish within it.
 """
 
 from dataclasses import dataclass, field, fields, replace
-import itertools
+import logging
 import math
 import os
+import threading
 import time
 
 import numpy as np
@@ -58,6 +59,7 @@ from .dtp import IrisParameters, leg_heading_tour, relative_gap, solve_dtp
 from .dubins import dubins_lengths
 from .ea import check_seed, EAParameters, evolve, random_population
 from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp, warn_lkh_missing
+from .exact import MAX_TARGETS, solve_exact
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
 from .problem import Problem, tolerance_intervals
@@ -84,6 +86,7 @@ METHOD_PHASES = {
 }
 #: The budget of the CLI and the node when none is given (s).
 DEFAULT_TIME_LIMIT = 5.0
+_LOG = logging.getLogger('wism_planner')
 
 
 @dataclass(frozen=True)
@@ -151,7 +154,7 @@ class PlanParameters:
 
     Groups: ``ea`` (Algorithm 1), ``final`` (the final IRIS), ``fitness`` (the EA's
     fitness), ``limits`` (caps besides the budget), ``memetic`` (awism-ea's local
-    search on true lengths) and ``samples`` for ``'sa'``.
+    search on true lengths), ``samples`` for ``'sa'`` and ``stall_time`` for all.
     Option names are unique across groups: :meth:`replace` and ``plan_tour``'s keywords
     take them flat (``population_size=50``).  The ROS node's parameters, the YAML
     file and the CLI's flags are derived from these declarations.
@@ -164,6 +167,9 @@ class PlanParameters:
     memetic: MemeticParameters = field(default_factory=MemeticParameters)
     samples: int = option(8, 'Headings per target of the sampling-based baseline (sa)',
                           Interval(int, 1, 4096))
+    stall_time: float = option(
+        0.0, 'End the search once this many seconds pass without a shorter tour (the final '
+        'IRIS still runs; stop reason stalled); 0 leaves it off', Interval(float, 0.0, 86400.0))
 
     def __post_init__(self):
         for group, kind in _GROUPS.items():
@@ -206,18 +212,21 @@ class PlanParameters:
             if names:
                 changes[group] = replace(getattr(self, group),
                                          **{name: options[name] for name in names})
-        if 'samples' in options:
-            changes['samples'] = options['samples']
+        for name in _TOP_LEVEL & set(options):
+            changes[name] = options[name]
         return replace(self, **changes)
 
 
 _GROUPS = {'ea': EAParameters, 'final': IrisParameters, 'fitness': FitnessParameters,
            'limits': SearchLimits, 'memetic': MemeticParameters}
-# The option groups each method reads ('samples' is a group of one).
+# Options of their own, outside the groups.
+_TOP_LEVEL = {f.name for f in fields(PlanParameters)} - set(_GROUPS)
+# The option groups each method reads (an option of its own is a group of one).
 _METHOD_GROUPS = {
-    **dict.fromkeys(EA_METHODS, ('ea', 'final', 'fitness', 'limits')),
-    'awism-ea': ('ea', 'final', 'fitness', 'limits', 'memetic'),
-    'baseline': ('final',), 'aa': (), 'sa': ('samples',),
+    **dict.fromkeys(EA_METHODS, ('ea', 'final', 'fitness', 'limits', 'stall_time')),
+    'awism-ea': ('ea', 'final', 'fitness', 'limits', 'memetic', 'stall_time'),
+    'baseline': ('final', 'stall_time'), 'aa': ('stall_time',),
+    'sa': ('samples', 'stall_time'),
 }
 
 
@@ -521,7 +530,12 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
     quick headings); what follows only replaces it by a shorter true-length tour, so
     the result is never longer than it (except ``'aa'`` and ``'sa'``: reference
     algorithms, reported as they are when they finish in time).  A phase that cannot
-    finish within the budget is cut short, and ``tour.warnings`` says so.
+    finish within the budget is cut short, and ``tour.warnings`` says so.  A set of at
+    most :data:`~wism_planner.exact.MAX_TARGETS` targets (after merging duplicates) is
+    solved over every sequence by the search methods and returns once its optimum is
+    proven (stop reason ``OPTIMAL``).  The first plan of a method in a process first
+    compiles or loads its kernels (:func:`warm_up`, said once on the ``wism_planner``
+    logger) before its clock starts: no compile counts against ``time_limit``.
 
     :param points: (n, 2) target positions in metres, n >= 1; (n, 3) adds each target's
         altitude z, which only rides along (``Tour.sample`` interpolates it).
@@ -560,6 +574,10 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
         methods or options and invalid values (naming the argument: a start pose with
         NaN, an interval with a negative width, an unknown end).
     """
+    if method not in _WARM and not getattr(_WARMING, 'active', False) and method in METHODS:
+        # Before the clock: the kernels compile (or load from numba's cache) outside it.
+        _LOG.info('wism_planner: loading the kernels of %s before the first plan', method)
+        warm_up(method)
     t0 = time.perf_counter()
     problem = Problem(points, turning_radius, start, end, heading_intervals)
     limit = check_positive_number(time_limit, 'time_limit')
@@ -594,6 +612,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
         run.solve(method, seed)
     finally:
         run.close()
+    run.settle()
     sequence, headings, cost, lower_bound = run.result()
     full_sequence, full_headings = _expand(sequence, headings, keep, merged,
                                            rotate=problem.closed and problem.start is None)
@@ -672,6 +691,9 @@ class _Run:
         self.pick = None
         # (sequence, headings) of the targets to start from (plan_tour's initial), or None.
         self.initial = None
+        self.stall_time = parameters.stall_time
+        # Whether the search stalled (ended early, stall_time), or the caller cancelled.
+        self.stalled = self.cancelled_by_caller = False
 
     # The incumbent and progress.
 
@@ -687,7 +709,29 @@ class _Run:
 
     def _poll(self) -> bool:
         self.tick()
-        return self._should_stop is not None and bool(self._should_stop())
+        if self._should_stop is not None and bool(self._should_stop()):
+            self.cancelled_by_caller = True
+            return True
+        if self.stall_time > 0.0 and not self.stalled and self.phase != 'final':
+            last = self.history[-1][0] if self.history else 0.0
+            self.stalled = self.deadline.elapsed() - last >= self.stall_time
+        # A stalled search ends as if cancelled; the final IRIS resumes (resume_final).
+        return self.stalled and self.phase != 'final'
+
+    def resume_final(self):
+        """After a stalled search, give the final IRIS the rest of the budget."""
+        if self.stalled and not self.cancelled_by_caller:
+            deadline = Deadline(None, self._poll, start=self.deadline.start)
+            deadline.end = self.deadline.end
+            self.deadline = deadline
+
+    def settle(self):
+        """Name a stall as the reason of the phases that it ended."""
+        if self.stalled and not self.cancelled_by_caller:
+            if self.stop_reason == StopReason.CANCELLED:
+                self.stop_reason = StopReason.STALLED
+            if self.search_reason == StopReason.CANCELLED:
+                self.search_reason = StopReason.STALLED
 
     def tick(self):
         """Report a heartbeat if nothing was reported for TICK_SECONDS (once a tour exists)."""
@@ -896,6 +940,7 @@ class _Run:
         incumbent's headings and replaces the incumbent only if it ends shorter.
         """
         self.report('final')
+        self.resume_final()
         sequence = self.sequence if self.pick is None else self.pick
         limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
         solution = solved = None
@@ -933,30 +978,32 @@ class _Run:
         self.final_reason = solution.stop_reason
         return solution.stop_reason
 
-    def solve_few(self):
+    def solve_small(self):
         """
-        Solve a vehicle's problem of at most 3 targets: IRIS on the path of every order.
+        Solve a set of at most :data:`~wism_planner.exact.MAX_TARGETS` over every sequence.
 
-        The run's stop reason is the IRIS runs' (``TIME_LIMIT`` or ``CANCELLED`` if one
-        was cut, else ``GAP`` only if each ended on the gap).
+        The incumbent (from 4 targets on) bounds the search; the result's lower bound
+        holds for every sequence, and the stop reason is ``OPTIMAL`` once it proves the
+        result within the final ``gap_tolerance``.
         """
+        if self.problem.n > 3:
+            self.construct()
         self.report('final')
-        orders = list(itertools.permutations(range(self.problem.n)))
-        reasons = []
-        for done, order in enumerate(orders):
-            deadline = self.deadline.share(1.0 / (len(orders) - done))
-            headings, solution = self.problem.solve_headings(
-                order, k_max=self.params.final.k_max,
-                gap_tolerance=self.params.final.gap_tolerance,
-                time_limit=max(deadline.remaining(), 1e-4), should_stop=self.deadline.cancelled)
-            self.offer_path(order, headings, solution.lower_bound)
-            reasons.append(solution.stop_reason)
-        for reason in (StopReason.CANCELLED, StopReason.TIME_LIMIT, StopReason.K_MAX):
-            if reason in reasons:
-                break
+
+        def on_path(sequence, headings, cost, lower_bound):
+            if self.vehicle:
+                self.offer_path(sequence, headings)
+            else:
+                self.offer(sequence, headings)
+
+        result = solve_exact(self.problem, self.deadline, upper_bound=self.best_cost(),
+                             k_max=self.params.final.k_max,
+                             gap_tolerance=self.params.final.gap_tolerance, on_path=on_path)
+        if self.vehicle:
+            self.path = (*self.path[:3], min(result.lower_bound, self.path[2]))
         else:
-            reason = reasons[0]
-        self.stop_reason = self.final_reason = reason
+            self.lower_bound = min(result.lower_bound, self.cost)
+        self.stop_reason = self.search_reason = self.final_reason = result.stop_reason
 
     def solve_atsp(self):
         """
@@ -1007,8 +1054,17 @@ class _Run:
         self.offer_path(tour, poses[tour, 2] % (2.0 * math.pi))
 
     def solve(self, method, seed):
-        if self.vehicle and self.problem.n <= 3:
-            self.solve_few()
+        locations = self.problem.n + (self.problem.start is not None) + \
+            (self.problem.end_pose is not None)
+        if locations == 1:
+            # One target, no pose: a path of length 0 at any allowed heading.
+            heading = [self.problem.intervals()[0, 0] % (2.0 * math.pi)]
+            (self.offer_path if self.vehicle else self.offer)([0], heading, 0.0)
+            self.stop_reason = self.final_reason = StopReason.EXACT
+            return
+        if self.problem.n <= 3 and self.vehicle or \
+                self.problem.n <= MAX_TARGETS and method in EA_METHODS:
+            self.solve_small()
             return
         if self.problem.fixed_headings:
             # An ATSP: neither a surrogate nor IRIS has anything to choose.
@@ -1240,7 +1296,7 @@ class _Run:
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
         self.stop_reason = self.search_reason = result.stop_reason
-        if result.stop_reason != StopReason.CANCELLED:
+        if result.stop_reason != StopReason.CANCELLED or not self.cancelled_by_caller:
             # The EA's best goes to the final IRIS only if its own fitness ranks it
             # ahead of the incumbent (a random start may not have got there in time).
             if 'surrogate' in evaluator:
@@ -1338,32 +1394,71 @@ class _Run:
             team.close
 
 
+def _warm_requests(method: str):
+    """Yield (points, keywords) of plans that take every branch ``method`` can take."""
+    rng = np.random.default_rng(0)
+    # Enough targets for every kernel: the surrogate's 2-opt needs 4 w + 2.
+    points = rng.uniform(-3.0, 3.0, (16, 2))
+    intervals = tolerance_intervals(rng.uniform(0.0, 2.0 * math.pi, len(points)), 0.5)
+    fixed = np.column_stack([intervals[:, 0], np.zeros(len(points))])
+    yield points, {}
+    # Duplicates, and a start pose on a target.
+    yield np.vstack([points, points[:2]]), {'start': (*points[0], 0.0)}
+    # The vehicle's paths: a start pose (a depot in the closed tours), the end modes,
+    # intervals, all headings fixed (an ATSP).
+    yield points, {'start': (0.0, 0.0, 0.0)}
+    yield points, {'start': (0.0, 0.0, 0.0), 'end': 'open', 'heading_intervals': intervals}
+    yield points, {'end': (1.0, 1.0, 1.0)}
+    yield points, {'heading_intervals': fixed}
+    # Small sets, solved over every sequence: one to MAX_TARGETS targets, each end.
+    for n in (1, 2, 3, MAX_TARGETS):
+        for end in ('closed', 'open', (1.0, 1.0, 1.0)):
+            yield points[:n], {'end': end}
+            yield points[:n], {'start': (0.0, 0.0, 0.0), 'end': end,
+                               'heading_intervals': intervals[:n]}
+        yield points[:n], {'heading_intervals': fixed[:n]}
+
+
+_WARM = set()
+_WARM_LOCK = threading.Lock()
+_WARMING = threading.local()
+
+
+def is_warm(method: str) -> bool:
+    """Return whether this process has compiled or loaded the kernels of ``method``."""
+    return method in _WARM
+
+
 def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     """
-    Compile or load the kernels ``method`` uses, on a tiny instance; returns seconds.
+    Compile or load the kernels ``method`` uses, on tiny instances; returns seconds.
 
     The first call of a numba kernel in a process compiles it (or loads it from the
-    cache); doing that before the clock of a real plan starts keeps it out of the
-    budget.
+    cache); plans of every branch a request can take (small sets, the end modes,
+    intervals, duplicates, a replan) do that here.  :func:`plan_tour` calls it before
+    its clock starts when a method is not warm yet.
     """
     t0 = time.perf_counter()
-    # Enough targets for every kernel: the surrogate's 2-opt needs 4 w + 2.
-    points = np.random.default_rng(0).uniform(-3.0, 3.0, (16, 2))
     options = {} if method in ('aa', 'sa') else {'seed': 0, 'k_max': 8}
     if method in EA_METHODS:
         options['max_generations'] = 1
     if model is not None and method in SURROGATE_METHODS:
         options['model'] = model
-    tour = plan_tour(points, time_limit=60.0, method=method, **options)
-    # The vehicle's path: IRIS over intervals and poses, open; and up to three targets.
-    intervals = tolerance_intervals(np.zeros(len(points)), 0.5)
-    for subset in (points, points[:3]):
-        plan_tour(subset, time_limit=60.0, method=method, start=(0.0, 0.0, 0.0), end='open',
-                  heading_intervals=intervals[:len(subset)], **options)
-    if method == 'awism-ea':
-        # Its kicks (a capped run above only descends).
-        improve_tour(points, tour.sequence, tour.headings, deadline=Deadline(60.0),
-                     max_kicks=1)
-    # The path of a published tour.
-    tour.sample(0.5)
+    with _WARM_LOCK:
+        _WARMING.active = True
+        try:
+            tour = None
+            for points, keywords in _warm_requests(method):
+                planned = plan_tour(points, time_limit=60.0, method=method, **keywords,
+                                    **options)
+                tour = planned if tour is None else tour
+                planned.sample(0.5)
+            if method == 'awism-ea':
+                # A replan, and the kicks (a capped run above only descends).
+                plan_tour(tour.points[1:], time_limit=60.0, initial=tour, **options)
+                improve_tour(tour.points, tour.sequence, tour.headings, deadline=Deadline(60.0),
+                             max_kicks=1)
+        finally:
+            _WARMING.active = False
+        _WARM.add(method)
     return time.perf_counter() - t0

@@ -173,7 +173,7 @@ def lookup(keys, values, stats, key):
 def _open_iris(window, k_max, gap_tolerance):
     """Open-DTP cost + 1j * its lower bound of ``window`` (unit radius), by IRIS."""
     cost, lower = iris_kernel(window, False, k_max, gap_tolerance, _NO_HEADINGS,
-                              free_intervals(window.shape[0]))[:2]
+                              free_intervals(window.shape[0]), np.inf)[:2]
     return complex(cost, min(lower, cost))
 
 
