@@ -21,7 +21,8 @@ rclpy's generated message classes and with the rosbags Jazzy typestore alike.
 """
 
 from .markers import MarkerTypes, rclpy_marker_types, tour_markers
-from .path import MessageTypes, poses_to_path, rclpy_message_types, waypoints_to_pose_array
+from .path import (MessageTypes, path_to_cdr, pose_array_to_cdr, poses_to_path,
+                   rclpy_message_types, waypoints_to_pose_array)
 from .quaternion import quaternion_to_yaw, yaw_to_quaternion
 from .status import plan_status, rclpy_status_types, StatusTypes
 from .targets import (odometry_to_pose, polygon_to_points, pose_array_altitudes,
@@ -31,8 +32,10 @@ __all__ = [
     'MarkerTypes',
     'MessageTypes',
     'odometry_to_pose',
+    'path_to_cdr',
     'plan_status',
     'polygon_to_points',
+    'pose_array_to_cdr',
     'pose_array_altitudes',
     'pose_array_headings',
     'pose_array_to_points',

@@ -18,10 +18,18 @@
 from dataclasses import dataclass, field
 import math
 
+import numpy as np
+
 from .quaternion import yaw_to_quaternion
 
 # Namespaces of the markers (RViz lists them under the MarkerArray display).
 NAMESPACES = ('targets', 'order', 'headings', 'path', 'poses')
+#: Up to this many targets each gets its order as text and a heading arrow; beyond, the
+#: headings are one LINE_LIST and the order is left to the path (thousands of markers
+#: took RViz and the publisher seconds).
+MAX_LABELLED_TARGETS = 200
+#: The path's LINE_STRIP holds at most this many of its poses (evenly picked, ends kept).
+MAX_LINE_POINTS = 20000
 
 
 @dataclass(frozen=True)
@@ -64,7 +72,9 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
     :param size: the markers' scale in metres (e.g. the turning radius).
     :param start: the start pose (x, y, yaw) or None: a green arrow (``poses`` id 0).
     :param end: the end pose or None: a purple arrow (``poses`` id 1).
-    The array starts with a DELETEALL, so the markers of an earlier tour go.
+    The array starts with a DELETEALL, so the markers of an earlier tour go.  Beyond
+    :data:`MAX_LABELLED_TARGETS` targets the headings are one LINE_LIST (a segment of
+    ``size`` from each target) and no order labels are drawn.
     """
     if len(points) != len(headings):
         raise ValueError(f'markers need one heading per point; got {len(points)} points and '
@@ -95,12 +105,25 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
     target_points = [t.Point(x=float(x), y=float(y), z=0.0) for x, y in points]
     markers.append(marker('targets', 0, t.Marker.SPHERE_LIST, pose(0.0, 0.0),
                           (0.3 * size,) * 3, (0.9, 0.2, 0.1), points=target_points))
-    for k, ((x, y), yaw) in enumerate(zip(points, headings)):
-        markers.append(marker('order', k, t.Marker.TEXT_VIEW_FACING,
-                              pose(x, y, z=0.5 * size), (0.0, 0.0, 0.5 * size),
-                              (1.0, 1.0, 1.0), text=str(k)))
-        markers.append(marker('headings', k, t.Marker.ARROW, pose(x, y, yaw),
-                              (size, 0.1 * size, 0.1 * size), (0.1, 0.6, 0.9)))
+    if len(points) <= MAX_LABELLED_TARGETS:
+        for k, ((x, y), yaw) in enumerate(zip(points, headings)):
+            markers.append(marker('order', k, t.Marker.TEXT_VIEW_FACING,
+                                  pose(x, y, z=0.5 * size), (0.0, 0.0, 0.5 * size),
+                                  (1.0, 1.0, 1.0), text=str(k)))
+            markers.append(marker('headings', k, t.Marker.ARROW, pose(x, y, yaw),
+                                  (size, 0.1 * size, 0.1 * size), (0.1, 0.6, 0.9)))
+    else:
+        segments = []
+        for (x, y), yaw in zip(points, headings):
+            segments += [t.Point(x=float(x), y=float(y), z=0.0),
+                         t.Point(x=float(x + size * math.cos(yaw)),
+                                 y=float(y + size * math.sin(yaw)), z=0.0)]
+        markers.append(marker('headings', 0, t.Marker.LINE_LIST, pose(0.0, 0.0),
+                              (0.05 * size, 0.0, 0.0), (0.1, 0.6, 0.9), points=segments))
+    path = np.asarray(path, dtype=np.float64)
+    if len(path) > MAX_LINE_POINTS:
+        path = path[np.unique(np.linspace(0, len(path) - 1, MAX_LINE_POINTS).round()
+                              .astype(np.int64))]
     line = [t.Point(x=float(row[0]), y=float(row[1]), z=float(row[3]) if len(row) > 3 else 0.0)
             for row in path]
     markers.append(marker('path', 0, t.Marker.LINE_STRIP, pose(0.0, 0.0),

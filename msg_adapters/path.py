@@ -13,11 +13,25 @@
 # limitations under the License.
 
 
-"""Tours as ROS messages: sampled poses -> nav_msgs/msg/Path, targets -> PoseArray."""
+"""
+Tours as ROS messages: sampled poses -> nav_msgs/msg/Path, targets -> PoseArray.
+
+Besides the message objects, :func:`path_to_cdr` and :func:`pose_array_to_cdr` write the
+same messages serialized (CDR, little endian, what rclpy's ``Publisher.publish`` takes
+as bytes) straight from numpy: a path of 92,000 poses in milliseconds, where building
+its PoseStamped objects one by one takes seconds.
+"""
 
 from dataclasses import dataclass
+import math
+import struct
+
+import numpy as np
 
 from .quaternion import yaw_to_quaternion
+
+# The CDR encapsulation header: plain CDR, little endian.
+_CDR_LE = b'\x00\x01\x00\x00'
 
 
 @dataclass(frozen=True)
@@ -72,3 +86,72 @@ def waypoints_to_pose_array(points, headings, header, types: MessageTypes, altit
     heights = [0.0] * len(points) if altitudes is None else altitudes
     poses = [_pose(types, x, y, yaw, z) for (x, y), yaw, z in zip(points, headings, heights)]
     return types.PoseArray(header=header, poses=poses)
+
+
+def _pose_rows(poses) -> np.ndarray:
+    """Return (M, 7) rows of position x, y, z and quaternion x, y, z, w of x, y, yaw[, z]."""
+    poses = np.asarray(poses, dtype=np.float64)
+    if poses.ndim != 2 or poses.shape[1] not in (3, 4):
+        raise ValueError(f'poses must be (M, 3) or (M, 4) rows; got shape {poses.shape}')
+    if not np.all(np.isfinite(poses)):
+        raise ValueError('poses must be finite')
+    yaw = poses[:, 2]
+    # yaw_to_quaternion's convention: yaw wrapped to [-pi, pi), so w >= 0.
+    half = 0.5 * (yaw - 2.0 * math.pi * np.floor((yaw + math.pi) / (2.0 * math.pi)))
+    rows = np.zeros((len(poses), 7))
+    rows[:, 0:2] = poses[:, 0:2]
+    if poses.shape[1] > 3:
+        rows[:, 2] = poses[:, 3]
+    rows[:, 5] = np.sin(half)
+    rows[:, 6] = np.cos(half)
+    return rows
+
+
+def _header_cdr(header) -> bytes:
+    """Return std_msgs/Header in CDR (it starts 4-aligned: int32 sec, uint32 nanosec)."""
+    frame = header.frame_id.encode() + b'\x00'
+    return struct.pack('<iII', header.stamp.sec, header.stamp.nanosec, len(frame)) + frame
+
+
+def _sequence_cdr(header, rows, stamped) -> bytes:
+    """Serialize header + a sequence of Pose (``stamped``: PoseStamped, each with header)."""
+    head = _header_cdr(header)
+    data = bytearray(head)
+    data += b'\x00' * (-len(data) % 4)
+    data += struct.pack('<I', len(rows))
+    # Each element: [its header, padding to 8] then 7 doubles; the elements after the
+    # first all start 8-aligned, so they share one layout.
+    prefix = head if stamped else b''
+    if len(rows):
+        data += prefix
+        data += b'\x00' * (-len(data) % 8)
+        data += rows[0].tobytes()
+    if len(rows) > 1:
+        size = len(prefix) + (-len(prefix) % 8)
+        records = np.zeros((len(rows) - 1, size + 56), dtype=np.uint8)
+        records[:, :len(prefix)] = np.frombuffer(prefix, dtype=np.uint8)
+        records[:, size:].view(np.float64)[:] = rows[1:]
+        data += records.tobytes()
+    return _CDR_LE + bytes(data)
+
+
+def path_to_cdr(poses, header) -> bytes:
+    """
+    Return the serialized nav_msgs/msg/Path that :func:`poses_to_path` builds.
+
+    ``poses`` (M, 3) rows x, y (m), yaw (rad), or (M, 4) with z; ``header`` a
+    std_msgs/Header (stamp and frame_id), every PoseStamped's too.
+    """
+    return _sequence_cdr(header, _pose_rows(poses), stamped=True)
+
+
+def pose_array_to_cdr(points, headings, header, altitudes=None) -> bytes:
+    """Return the serialized geometry_msgs/msg/PoseArray of :func:`waypoints_to_pose_array`."""
+    if len(points) != len(headings):
+        raise ValueError(f'waypoints need one heading per point; got {len(points)} points '
+                         f'and {len(headings)} headings')
+    points = np.asarray(points, dtype=np.float64).reshape(len(headings), 2)
+    columns = [points, np.asarray(headings, dtype=np.float64)[:, None]]
+    if altitudes is not None:
+        columns.append(np.asarray(altitudes, dtype=np.float64)[:, None])
+    return _sequence_cdr(header, _pose_rows(np.hstack(columns)), stamped=False)

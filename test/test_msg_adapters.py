@@ -15,12 +15,13 @@
 
 import math
 
-from msg_adapters import (MarkerTypes, MessageTypes, odometry_to_pose, plan_status,
-                          polygon_to_points, pose_array_headings, pose_array_to_points,
-                          pose_stamped_to_pose, poses_to_path, quaternion_to_yaw,
-                          rclpy_marker_types, rclpy_message_types, rclpy_status_types,
-                          StatusTypes, tour_markers, waypoints_to_pose_array,
-                          yaw_to_quaternion)
+from msg_adapters import (MarkerTypes, MessageTypes, odometry_to_pose, path_to_cdr,
+                          plan_status, polygon_to_points, pose_array_headings,
+                          pose_array_to_cdr, pose_array_to_points, pose_stamped_to_pose,
+                          poses_to_path, quaternion_to_yaw, rclpy_marker_types,
+                          rclpy_message_types, rclpy_status_types, StatusTypes, tour_markers,
+                          waypoints_to_pose_array, yaw_to_quaternion)
+from msg_adapters.markers import MAX_LABELLED_TARGETS, MAX_LINE_POINTS
 import numpy as np
 import pytest
 from support import import_rclpy
@@ -283,3 +284,67 @@ def test_path_and_waypoints_carry_z():
                                                    header(), TYPES, altitudes=[5.0, 6.0]),
                            'geometry_msgs/msg/PoseArray')
     assert [p.position.z for p in waypoints.poses] == [5.0, 6.0]
+
+
+@pytest.mark.parametrize('frame_id', ['', 'map', 'odom1', 'abcdefgh'])
+@pytest.mark.parametrize('m', [0, 1, 2, 7])
+@pytest.mark.parametrize('columns', [3, 4])
+def test_serialized_path_and_waypoints_are_the_jazzy_cdr_of_the_messages(frame_id, m, columns):
+    """The bytes equal the Jazzy typestore's CDR of the messages the adapters build."""
+    poses = np.random.default_rng(m).uniform(-10.0, 10.0, (m, columns))
+    stamp = header(frame_id, sec=-3, nanosec=999)
+    assert path_to_cdr(poses, stamp) == STORE.serialize_cdr(
+        poses_to_path(poses, stamp, TYPES), 'nav_msgs/msg/Path')
+    altitudes = None if columns == 3 else poses[:, 3]
+    assert pose_array_to_cdr(poses[:, :2], poses[:, 2], stamp, altitudes) == \
+        STORE.serialize_cdr(waypoints_to_pose_array(poses[:, :2], poses[:, 2], stamp, TYPES,
+                                                    altitudes), 'geometry_msgs/msg/PoseArray')
+
+
+def test_rclpy_reads_the_serialized_path():
+    """The real rclpy deserializes the bytes to the message its own classes build."""
+    rclpy = import_rclpy()
+    from nav_msgs.msg import Path
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Header
+
+    assert rclpy is not None
+    poses = np.random.default_rng(0).uniform(-5.0, 5.0, (1000, 3))
+    stamp = Header(frame_id='odom')
+    stamp.stamp.sec, stamp.stamp.nanosec = 7, 11
+    message = deserialize_message(path_to_cdr(poses, stamp), Path)
+    assert message == poses_to_path(poses, stamp, rclpy_message_types())
+
+
+def test_bad_poses_are_refused_before_serializing():
+    with pytest.raises(ValueError, match='poses'):
+        path_to_cdr(np.zeros((3, 2)), header())
+    with pytest.raises(ValueError, match='finite'):
+        path_to_cdr(np.array([[0.0, 0.0, np.nan]]), header())
+    with pytest.raises(ValueError, match='one heading per point'):
+        pose_array_to_cdr(np.zeros((3, 2)), [0.0], header())
+
+
+def test_a_large_tour_is_a_few_markers():
+    """Beyond the labelled size: one heading LINE_LIST, no labels, a capped path line."""
+    n = MAX_LABELLED_TARGETS + 1
+    rng = np.random.default_rng(1)
+    points = rng.uniform(-50.0, 50.0, (n, 2))
+    headings = rng.uniform(0.0, 2.0 * math.pi, n)
+    path = rng.uniform(-50.0, 50.0, (3 * (MAX_LINE_POINTS - 1) + 1, 3))
+    array = tour_markers(points, headings, path, header(), MARKER_TYPES, size=2.0)
+    by_ns = {}
+    for marker in array.markers[1:]:
+        by_ns.setdefault(marker.ns, []).append(marker)
+    assert sorted(by_ns) == ['headings', 'path', 'targets']
+    (segments,) = by_ns['headings']
+    ends = np.array([(p.x, p.y) for p in segments.points]).reshape(n, 2, 2)
+    assert np.allclose(ends[:, 0], points)
+    assert np.allclose(ends[:, 1] - ends[:, 0],
+                       2.0 * np.column_stack([np.cos(headings), np.sin(headings)]))
+    (line,) = by_ns['path']
+    kept = np.array([(p.x, p.y) for p in line.points])
+    assert len(kept) == MAX_LINE_POINTS
+    assert np.array_equal(kept[[0, -1]], path[[0, -1], :2])
+    # Evenly picked from the path, in order.
+    assert np.array_equal(kept, path[::3, :2])

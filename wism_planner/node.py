@@ -38,11 +38,10 @@ import signal
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PolygonStamped, PoseArray, PoseStamped
-from msg_adapters import (odometry_to_pose, plan_status, polygon_to_points,
-                          pose_array_altitudes, pose_array_headings, pose_array_to_points,
-                          pose_stamped_to_pose, poses_to_path,
-                          rclpy_marker_types, rclpy_message_types, rclpy_status_types,
-                          tour_markers, waypoints_to_pose_array)
+from msg_adapters import (odometry_to_pose, path_to_cdr, plan_status, polygon_to_points,
+                          pose_array_altitudes, pose_array_headings, pose_array_to_cdr,
+                          pose_array_to_points, pose_stamped_to_pose, rclpy_marker_types,
+                          rclpy_status_types, tour_markers)
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -93,7 +92,6 @@ class WismPlannerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('wism_planner', **kwargs)
-        self._types = rclpy_message_types()
         self._marker_types = rclpy_marker_types()
         self._status_types = rclpy_status_types()
         values = {}
@@ -198,9 +196,11 @@ class WismPlannerNode(Node):
             return
         header = self._header(request.frame_id)
         ordered = tour.points[tour.sequence]
-        self._path_publisher.publish(poses_to_path(poses, header, self._types))
-        self._waypoints_publisher.publish(waypoints_to_pose_array(
-            ordered, tour.headings, header, self._types,
+        # Serialized straight from numpy (rclpy publishes bytes as they are): building
+        # 92,000 PoseStamped objects took 2 s.
+        self._path_publisher.publish(path_to_cdr(poses, header))
+        self._waypoints_publisher.publish(pose_array_to_cdr(
+            ordered, tour.headings, header,
             None if tour.altitudes is None else tour.altitudes[tour.sequence]))
         self._markers_publisher.publish(tour_markers(
             ordered, tour.headings, poses, header, self._marker_types,
