@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from wism_planner.dubins import (_atan2, _sincos, dubins_length, dubins_lengths, dubins_maneuver,
-                                 relative_sincos, sample_maneuver, WORDS)
+                                 relative_sincos, sample_legs, sample_maneuver, WORDS)
 
 
 def ompl_lengths(starts, ends, turning_radius):
@@ -335,3 +335,24 @@ def test_bad_batch_and_step_raise():
         dubins_lengths(np.zeros((3, 3)), [[0, 0, 0], [np.nan, 0, 0], [0, 0, 0]])
     with pytest.raises(ValueError, match='step'):
         sample_maneuver((0, 0, 0), (1, 1, 1), 1.0, 0.0)
+
+
+@pytest.mark.parametrize('step', [0.07, 0.5, 10.0])
+def test_consecutive_legs_are_sampled_as_each_maneuver_alone(step):
+    """sample_legs is every leg's sample_maneuver, joints once; along and lengths agree."""
+    rng = np.random.default_rng(3)
+    states = np.column_stack([rng.uniform(-4.0, 4.0, (9, 2)), rng.uniform(0.0, 7.0, 9)])
+    states[4] = states[3]  # a leg of length 0
+    starts, ends = states[:-1], states[1:]
+    poses, legs, along, lengths = sample_legs(starts, ends, 1.3, step)
+    parts = [sample_maneuver(a, b, 1.3, step) for a, b in zip(starts, ends)]
+    expected = np.vstack([parts[0]] + [part[1:] for part in parts[1:]])
+    assert np.array_equal(poses, expected)
+    assert np.array_equal(legs, np.concatenate(
+        [np.full(len(parts[0]), 0)] + [np.full(len(part) - 1, i) for i, part in
+                                       enumerate(parts) if i > 0]))
+    assert np.allclose(lengths, [dubins_length(a, b, 1.3) for a, b in zip(starts, ends)])
+    assert np.all(along <= lengths[legs] + 1e-12) and np.all(along >= 0.0)
+    # Each leg's last row lies at its end.
+    last = np.r_[np.flatnonzero(np.diff(legs)), len(legs) - 1]
+    assert np.allclose(along[last], lengths)

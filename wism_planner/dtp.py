@@ -37,8 +37,8 @@ import numpy as np
 
 from .budget import StopReason
 from .dubins import (_atan2, _mod2pi, _sincos, _wrap_pi, batch_lengths, check_turning_radius,
-                     chord_frame, chord_length, dubins_length, dubins_length_kernel,
-                     relative_sincos, sample_maneuver, TWO_PI)
+                     chord_frame, chord_length, dubins_length_kernel,
+                     relative_sincos, sample_legs, TWO_PI)
 from .intervals import dip_kernel
 from .validation import (check_heading_intervals, check_options, check_points, check_sequence,
                          Interval, option)
@@ -935,17 +935,14 @@ def tour_poses(points, sequence, headings, turning_radius: float, step: float,
     if n == 1:
         first = [*ordered[0], headings[0]]
         return np.array([first if heights is None else first + [heights[0]]])
-    pieces = []
-    for i in range(n if closed else n - 1):
-        k = (i + 1) % n
-        start, end = (*ordered[i], headings[i]), (*ordered[k], headings[k])
-        poses = sample_maneuver(start, end, turning_radius, step)
-        if heights is not None:
-            length = dubins_length(start, end, turning_radius)
-            # Row j lies j * step along the leg, the last row at its end.
-            along = np.minimum(np.arange(len(poses)) * step, length)
-            along[-1] = length
-            share = along / length if length > 0.0 else np.zeros(len(poses))
-            poses = np.column_stack([poses, heights[i] + (heights[k] - heights[i]) * share])
-        pieces.append(poses if not pieces else poses[1:])
-    return np.vstack(pieces)
+    states = np.column_stack([ordered, np.asarray(headings, dtype=np.float64)])
+    legs = n if closed else n - 1
+    following = (np.arange(legs) + 1) % n
+    poses, leg, along, lengths = sample_legs(states[:legs], states[following], turning_radius,
+                                             step)
+    if heights is None:
+        return poses
+    # Row j of a leg lies j * step along it, its last row at its end.
+    share = np.divide(along, lengths[leg], out=np.zeros(len(poses)), where=lengths[leg] > 0.0)
+    return np.column_stack([poses, heights[leg] + (heights[following[leg]] - heights[leg]) *
+                            share])

@@ -612,6 +612,55 @@ def _sample_maneuver(x1, y1, theta1, x2, y2, theta2, turning_radius, step, steer
     return out
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def _sample_legs(starts, ends, turning_radius, step, steering):
+    """
+    Sample consecutive maneuvers starts[i] -> ends[i] as one array (the joints once).
+
+    Returns (poses (M, 3), the leg of each row, its distance along that leg, the legs'
+    lengths): each leg's rows as :func:`sample_maneuver` gives them, the first row of
+    every leg after the first left out (the previous leg's last).
+    """
+    m = starts.shape[0]
+    lengths = np.empty(m)
+    total = 1
+    for i in range(m):
+        lengths[i] = dubins_word_kernel(starts[i, 0], starts[i, 1], starts[i, 2], ends[i, 0],
+                                        ends[i, 1], ends[i, 2], turning_radius)[0]
+        inner = int(math.ceil(lengths[i] / step - 1e-9)) if lengths[i] > 0.0 else 0
+        total += max(inner, 1)
+    poses = np.empty((total, 3))
+    legs = np.empty(total, dtype=np.int64)
+    along = np.empty(total)
+    row = 0
+    for i in range(m):
+        leg = _sample_maneuver(starts[i, 0], starts[i, 1], starts[i, 2], ends[i, 0],
+                               ends[i, 1], ends[i, 2], turning_radius, step, steering)
+        last = leg.shape[0] - 1
+        for j in range(0 if i == 0 else 1, last + 1):
+            poses[row] = leg[j]
+            legs[row] = i
+            along[row] = lengths[i] if j == last else min(j * step, lengths[i])
+            row += 1
+    return poses[:row], legs[:row], along[:row], lengths
+
+
+def sample_legs(starts, ends, turning_radius: float, step: float):
+    """
+    Return poses every ``step`` metres along consecutive maneuvers, with where each lies.
+
+    ``starts`` and ``ends`` (m, 3) configurations, ``ends[i]`` the next leg's start;
+    returns (poses (M, 3) as :func:`sample_maneuver` gives each leg, the joints once;
+    each row's leg; its distance along that leg in metres; each leg's length).
+    """
+    a = _as_configurations(starts, 'starts')
+    b = _as_configurations(ends, 'ends')
+    step = float(step)
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f'step must be a positive finite number; got {step!r}')
+    return _sample_legs(a, b, check_turning_radius(turning_radius), step, _WORD_STEERING)
+
+
 def _as_configurations(array, name):
     arr = np.asarray(array, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] != 3:
