@@ -45,6 +45,13 @@ from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
 # planned): the final headings alone take about 6 ms per target.
 _SECONDS_PER_TARGET = 0.01
+# The path's sampling and on_result (the node builds and publishes its messages) are
+# inside time_limit: the plan's budget leaves them their measured seconds per target
+# (a running mean; this first guess measured 0.2-0.4 s at n = 5000 under rclpy), at most
+# this share of the budget.
+_OUTPUT_SECONDS_PER_TARGET = 6e-5
+_OUTPUT_SHARE = 0.25
+_OUTPUT_SMOOTHING = 0.5
 
 
 @dataclass(frozen=True)
@@ -231,6 +238,7 @@ class PlanningService:
         self._waiting = None
         # The last tour planned (not cancelled) and its frame: a warm start's initial.
         self._last_tour = None
+        self._output_per_target = _OUTPUT_SECONDS_PER_TARGET
         self._cancel = threading.Event()
         self._stopping = False
         self._ready = threading.Event()
@@ -460,6 +468,7 @@ class PlanningService:
         # start; otherwise the budget counts from its receipt.
         start = max(request.received, self._ready_at)
         budget = p['time_limit'] - (time.perf_counter() - start)
+        budget -= min(self._output_per_target * n, _OUTPUT_SHARE * budget)
         if budget <= 0.0:
             budget = 1e-3
         self._log('info', f'planning {n} targets in frame {request.frame_id!r}: budget '
@@ -517,6 +526,7 @@ class PlanningService:
                       'visited together')
         for warning in tour.warnings:
             self._log('warning', warning)
+        output_start = time.perf_counter()
         poses = self._path(tour, p)
         with self._lock:
             # Decided under the lock cancel() takes: either it came first and nothing is
@@ -541,6 +551,8 @@ class PlanningService:
             self._on_result(request, tour, poses)
         except Exception:  # noqa: B902 - a failed publish must not stop planning
             self._log('error', 'publishing the tour failed:\n' + traceback.format_exc())
+        measured = (time.perf_counter() - output_start) / n
+        self._output_per_target += _OUTPUT_SMOOTHING * (measured - self._output_per_target)
         self._status('warn' if tour.warnings else 'ok',
                      'planned' + (f' ({len(tour.warnings)} warnings)' if tour.warnings else ''),
                      **values, cost=tour.cost, lower_bound=tour.lower_bound, gap=tour.gap,
