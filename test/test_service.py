@@ -22,6 +22,7 @@ import time
 import numpy as np
 import pytest
 
+from wism_planner import service as service_module
 from wism_planner.instances import random_instance
 from wism_planner.service import (check_parameters, coerce_parameter, PARAMETERS,
                                   PlanningService)
@@ -371,3 +372,39 @@ def test_a_set_sharing_targets_with_the_last_tour_starts_from_it(service):
     assert [s.values['initial'] for s in recorder.statuses] == [
         'fresh', 'warm: the last tour', 'fresh', 'fresh']
     assert [s.level for s in recorder.statuses] == ['ok'] * 4
+
+
+def test_a_method_change_loads_in_the_background_and_switches_once_ready(service, monkeypatch):
+    """Sets keep the warm method while the new one loads, then get the new one."""
+    release = threading.Event()
+    loaded = set()
+
+    def slow_warm_up(method, model=None):
+        # A compile that lasts until released.
+        release.wait(60.0)
+        loaded.add(method)
+        return 0.0
+
+    monkeypatch.setattr(service_module, 'warm_up', slow_warm_up)
+    monkeypatch.setattr(service_module, 'is_warm',
+                        lambda method: method == 'awism-ea' or method in loaded)
+    svc, recorder = service({'time_limit': 0.3, 'seed': 0})
+
+    def planned_with(seed):
+        count = len(recorder.statuses)
+        assert svc.submit(random_instance(20, 1.0, seed=seed)) == 'queued'
+        deadline = time.perf_counter() + 30.0
+        while len(recorder.statuses) <= count and time.perf_counter() < deadline:
+            time.sleep(0.005)
+        return recorder.statuses[-1].values['method']
+
+    assert planned_with(0) == 'awism-ea'
+    svc.set_parameters({'method': 'wism-ea'})
+    assert planned_with(1) == 'awism-ea'
+    assert any('wism-ea is still loading' in message for _, message in recorder.logs)
+    release.set()
+    deadline = time.perf_counter() + 30.0
+    while not any('method wism-ea ready' in message for _, message in recorder.logs) and \
+            time.perf_counter() < deadline:
+        time.sleep(0.005)
+    assert planned_with(2) == 'wism-ea'

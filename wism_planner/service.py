@@ -37,8 +37,8 @@ import numpy as np
 from . import etsp
 from .problem import tolerance_intervals
 from .replan import match_targets, seedable
-from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS, plan_tour, PlanParameters,
-                     warm_up)
+from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, is_warm, METHODS, plan_tour,
+                     PlanParameters, warm_up)
 from .surrogate import load_model
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
@@ -239,6 +239,9 @@ class PlanningService:
         # The last tour planned (not cancelled) and its frame: a warm start's initial.
         self._last_tour = None
         self._output_per_target = _OUTPUT_SECONDS_PER_TARGET
+        # Methods whose kernels load in the background, and the last method planned with.
+        self._loading = set()
+        self._warm_method = None
         self._cancel = threading.Event()
         self._stopping = False
         self._ready = threading.Event()
@@ -278,7 +281,26 @@ class PlanningService:
         """
         with self._lock:
             self._parameters = self._updated(values)
+            method = self._parameters['method']
+            if self._ready.is_set() and not is_warm(method) and method not in self._loading:
+                # Compiled (or loaded) beside the running plans; they keep the method that
+                # is warm until it is done.
+                self._loading.add(method)
+                threading.Thread(target=self._load, args=(method,), daemon=True,
+                                 name=f'wism_planner warm-up {method}').start()
             return dict(self._parameters)
+
+    def _load(self, method):
+        started = time.perf_counter()
+        try:
+            warm_up(method, self._parameters['model_path'] or None)
+            self._log('info', f'method {method} ready (kernels loaded in '
+                      f'{time.perf_counter() - started:.1f} s)')
+        except Exception as error:  # noqa: B902 - a failed warm-up leaves the old method
+            self._log('error', f'warm-up of method {method} failed: {error}')
+        finally:
+            with self._lock:
+                self._loading.discard(method)
 
     def check_parameters(self, values: dict) -> None:
         """Raise ValueError if applying ``values`` would give an invalid set."""
@@ -435,6 +457,7 @@ class PlanningService:
                 seconds = warm_up(self._parameters['method'],
                                   self._parameters['model_path'] or None)
                 self._log('info', f'ready (kernels loaded in {seconds:.1f} s)')
+                self._warm_method = self._parameters['method']
             except Exception as error:  # noqa: B902 - the node must survive a broken model
                 self._log('error', f'warm-up failed: {error}')
         self._ready_at = time.perf_counter()
@@ -464,6 +487,13 @@ class PlanningService:
     def _plan(self, request):
         p = request.parameters
         n = len(request.points)
+        if not is_warm(p['method']) and self._warm_method is not None:
+            with self._lock:
+                loading = p['method'] in self._loading
+            if loading:
+                self._log('info', f'method {p["method"]} is still loading its kernels: this '
+                          f'set is planned with {self._warm_method}')
+                p = {**p, 'method': self._warm_method}
         # A set queued during the warm-up gets its whole budget from when planning can
         # start; otherwise the budget counts from its receipt.
         start = max(request.received, self._ready_at)
@@ -508,6 +538,7 @@ class PlanningService:
         if p['use_target_headings'] and request.headings is not None:
             tolerance = p['heading_tolerance']
             intervals = tolerance_intervals(request.headings, tolerance)
+        self._warm_method = p['method']
         try:
             tour = plan_tour(request.points, time_limit=budget,
                              turning_radius=p['turning_radius'],
