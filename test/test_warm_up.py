@@ -53,11 +53,11 @@ for n in (1, 2, 3, 5, 8, 9, 40):
                      {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
                      {'heading_intervals': tolerance_intervals(headings, 0.3)},
                      {'heading_intervals': tolerance_intervals(headings, 0.0)}):
-        tour = plan_tour(points, time_limit=0.2, method=method, **keywords)
+        tour = plan_tour(points, time_limit=0.05, method=method, **keywords)
         tour.sample(0.2)
-    plan_tour(np.vstack([points, points[:2]]), time_limit=0.2, method=method)
+    plan_tour(np.vstack([points, points[:2]]), time_limit=0.05, method=method)
     if method == 'awism-ea' and n > 1:
-        plan_tour(points[1:], time_limit=0.2, initial=tour)
+        plan_tour(points[1:], time_limit=0.05, initial=tour)
 after = signatures()
 print(json.dumps({k: [before.get(k), v] for k, v in after.items() if before.get(k) != v}))
 """
