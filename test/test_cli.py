@@ -324,3 +324,69 @@ def test_a_z_column_rides_along_to_the_csv_path(tmp_path):
     for x, y, z in np.loadtxt(str(targets), skiprows=1):
         rows = np.flatnonzero(np.hypot(poses[:, 0] - x, poses[:, 1] - y) < 1e-6)
         assert rows.size and np.allclose(poses[rows, 3], z)
+
+
+@pytest.mark.parametrize('umask, mode', [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_outputs_honour_the_umask(tmp_path, umask, mode):
+    """Every file written gets the mode a plain open() would (mkstemp's 0600 used to stay)."""
+    program = ('import os, sys; os.umask(int(sys.argv[1])); from wism_planner.cli import '
+               'plan_main; sys.exit(plan_main(sys.argv[2:]))')
+    outputs = [tmp_path / name for name in ('tour.json', 'path.csv', 'tour.png')]
+    result = subprocess.run(
+        [sys.executable, '-c', program, str(umask), '--random', '12', '--time-limit', '0.2',
+         '--quiet', '--json', str(outputs[0]), '--csv-path', str(outputs[1]), '--plot',
+         str(outputs[2])], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert [oct(path.stat().st_mode & 0o777) for path in outputs] == [oct(mode)] * 3
+
+
+def run_with_stderr(stderr, *flags):
+    program = ('import sys; from wism_planner.cli import plan_main; '
+               'sys.exit(plan_main(sys.argv[1:]))')
+    return subprocess.run([sys.executable, '-c', program, '--random', '60', '--time-limit',
+                           '2', '--seed', '1', *flags], stdout=subprocess.DEVNULL,
+                          stderr=stderr, timeout=120)
+
+
+def test_progress_on_a_pipe_is_a_line_per_phase_and_none_when_quiet(tmp_path):
+    log = tmp_path / 'stderr.txt'
+    with open(log, 'w') as stream:
+        assert run_with_stderr(stream).returncode == 0
+    text = log.read_text()
+    assert '\r' not in text and '\x1b' not in text
+    lines = [line for line in text.splitlines() if line.startswith('planning [')]
+    phases = [line.split('  ')[-1].split(':')[0] for line in lines[:-1]]
+    # A line when the phase changes (the 2 s plan has no 5 s lines), then the final one.
+    assert phases == [phase for k, phase in enumerate(phases) if k == 0 or
+                      phase != phases[k - 1]]
+    assert len(lines) >= 2 and 'cost' in lines[-1]
+    with open(log, 'w') as stream:
+        assert run_with_stderr(stream, '--quiet').returncode == 0
+    assert 'planning [' not in log.read_text()
+
+
+def test_progress_on_a_terminal_redraws_one_line():
+    import pty
+
+    leader, follower = pty.openpty()
+    try:
+        assert run_with_stderr(follower).returncode == 0
+        os.close(follower)
+        follower = None
+        chunks = []
+        while True:
+            try:
+                chunk = os.read(leader, 65536)
+            except OSError:
+                break
+            if not chunk:
+                break
+            chunks.append(chunk)
+    finally:
+        if follower is not None:
+            os.close(follower)
+        os.close(leader)
+    text = b''.join(chunks).decode().replace('\r\n', '\n')
+    # Redrawn in place: several carriage returns on one line that ends once.
+    assert text.count('\r') >= 3
+    assert text.count('planning [') == text.count('\r')

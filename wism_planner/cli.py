@@ -183,6 +183,11 @@ def _write_atomically(path, write) -> None:
     fd, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else '.',
                                      prefix=f'.{path.name}.', suffix=path.suffix)
     os.close(fd)
+    # mkstemp's file is 0600 whatever the umask, and the rename keeps it: give it the mode
+    # a plain open() would.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(temporary, 0o666 & ~umask)
     try:
         write(temporary)
         os.replace(temporary, path)
@@ -385,7 +390,7 @@ def plan_main(argv=None) -> int:
         estimate = '' if math.isnan(event.best_estimate) else \
             f', estimate {event.best_estimate:.3f} m, generation {event.generation}'
         bar.move_to(min(event.elapsed, bar.total),
-                    f'{event.phase}: best {event.best_cost:.3f} m{estimate}')
+                    f'{event.phase}: best {event.best_cost:.3f} m{estimate}', stage=event.phase)
 
     options = {name: getattr(args, name) for name in PlanParameters.declared()
                if getattr(args, name) is not None}

@@ -13,10 +13,20 @@
 # limitations under the License.
 
 
-"""A one-line progress bar on a terminal stream: done/total, rate and ETA."""
+"""
+A one-line progress bar on a terminal stream: done/total, rate and ETA.
+
+On a stream that is not a terminal (a log file, a pipe, CI) it writes whole lines instead:
+one per change of stage (e.g. a planning phase), one every :data:`LINE_INTERVAL` seconds at
+most besides, and the final state.
+"""
 
 import sys
 import time
+
+#: Seconds between the lines written to a stream that is not a terminal (stage changes
+#: and the final line aside).
+LINE_INTERVAL = 5.0
 
 
 class ProgressBar:
@@ -41,27 +51,37 @@ class ProgressBar:
         self._start = time.perf_counter()
         self._start_done = 0.0
         self._last_draw = -float('inf')
+        isatty = getattr(self.stream, 'isatty', None)
+        self._terminal = bool(isatty()) if callable(isatty) else False
+        self._stage = None
+        self._last_line = -float('inf')
 
     def start_at(self, done: float) -> None:
         """Count ``done`` as finished before this run (a resumed job); rates exclude it."""
         self.done = self._start_done = float(done)
 
-    def update(self, increment: float = 1.0, suffix: str = '') -> None:
-        """Advance by ``increment`` and redraw if the last draw is old enough."""
+    def update(self, increment: float = 1.0, suffix: str = '', stage=None) -> None:
+        """Advance by ``increment`` and redraw if due (``stage``: e.g. the phase)."""
         self.done += increment
         now = time.perf_counter()
-        if now - self._last_draw >= self.interval or self.done >= self.total:
+        if not self._terminal:
+            if stage != self._stage or now - self._last_line >= LINE_INTERVAL:
+                self._stage = stage
+                self._last_line = now
+                self._draw(now, suffix)
+        elif now - self._last_draw >= self.interval or self.done >= self.total:
             self._draw(now, suffix)
 
-    def move_to(self, done: float, suffix: str = '') -> None:
+    def move_to(self, done: float, suffix: str = '', stage=None) -> None:
         """Move to ``done`` (e.g. seconds of a time budget) and redraw if due."""
-        self.update(done - self.done, suffix)
+        self.update(done - self.done, suffix, stage)
 
     def close(self, suffix: str = '') -> None:
         """Draw the final state and end the line."""
         if self.enabled:
             self._draw(time.perf_counter(), suffix)
-            self.stream.write('\n')
+            if self._terminal:
+                self.stream.write('\n')
             self.stream.flush()
 
     def _draw(self, now, suffix):
@@ -83,7 +103,10 @@ class ProgressBar:
 
         if suffix:
             line += '  ' + suffix
-        self.stream.write(line + '\x1b[K')
+        if self._terminal:
+            self.stream.write(line + '\x1b[K')
+        else:
+            self.stream.write(line[1:] + '\n')
         self.stream.flush()
 
 
