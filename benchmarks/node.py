@@ -33,10 +33,10 @@ import time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray
 from nav_msgs.msg import Path
+from rcl_interfaces.msg import Log
 import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
-from rcl_interfaces.msg import Log
 from visualization_msgs.msg import MarkerArray
 
 from wism_planner.instances import random_instance
