@@ -634,13 +634,13 @@ def test_fuzzed_target_sets_each_get_exactly_one_status(ros):
     planner, probe = ros(time_limit=0.3, seed=1)
     probe.wait_ready()
     published = []
-    publish = planner._status_publisher.publish
+    publish = planner._outputs['status'].publish
 
     def counted(msg):
         published.append(msg.message)
         publish(msg)
 
-    planner._status_publisher.publish = counted
+    planner._outputs['status'].publish = counted
     odd = st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, 5e-324, 0.0])
     coordinate = st.one_of(st.floats(-20.0, 20.0), odd)
     target_set = st.lists(st.tuples(coordinate, coordinate), max_size=40)

@@ -17,32 +17,20 @@
 The ROS 2 node: target sets in, Dubins tours out.
 
 A thin layer over :class:`wism_planner.service.PlanningService`: it declares the
-parameters, converts messages with :mod:`msg_adapters` and publishes what the
-service reports.  Subscribes ``targets`` (geometry_msgs/PoseArray; its orientations
-are the targets' headings with ``use_target_headings``), ``targets_polygon``
-(geometry_msgs/PolygonStamped), ``start`` (geometry_msgs/PoseStamped) and ``odom``
-(nav_msgs/Odometry), whose latest pose is the start with ``use_start``, and ``end_pose``
-(geometry_msgs/PoseStamped, the end with ``end`` 'pose'); publishes ``path``
-(nav_msgs/Path), ``waypoints`` (geometry_msgs/PoseArray) and ``markers``
-(visualization_msgs/MarkerArray) and ``status`` (diagnostic_msgs/DiagnosticStatus: how
-the last request ended: planned, cancelled or rejected, with its figures), all latched,
-``best_cost`` (std_msgs/Float64: the
-true length of the best tour so far, non-increasing, last the published path's) and
-``best_estimate`` (std_msgs/Float64: the EA's surrogate estimate); serves
-``~/cancel`` (std_srvs/Trigger).
+parameters (:data:`~wism_planner.service.PARAMETERS`), creates the topics and the
+service that :data:`~wism_planner.interface.ENDPOINTS` declares, converts messages with
+:mod:`msg_adapters` and publishes what the service reports.
 """
 
+import importlib
 import math
 import signal
 
 
-from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PolygonStamped, PoseArray, PoseStamped
 from msg_adapters import (odometry_to_pose, path_to_cdr, plan_status, polygon_to_points,
                           pose_array_altitudes, pose_array_headings, pose_array_to_cdr,
                           pose_array_to_points, pose_stamped_to_pose, rclpy_marker_types,
                           rclpy_status_types, tour_markers)
-from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
@@ -53,9 +41,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64, Header
-from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
 
+from .interface import ENDPOINTS
 from .service import PARAMETERS, PlanningService
 from .surrogate import ModelFileError
 from .validation import Choice
@@ -68,6 +55,13 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 TARGETS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
+_QOS = {'input': TARGETS_QOS, 'latched': LATCHED, 'stream': 10}
+
+
+def interface_type(name: str) -> type:
+    """Return the rclpy class of an interface type name, e.g. 'nav_msgs/msg/Path'."""
+    package, kind, type_name = name.split('/')
+    return getattr(importlib.import_module(f'{package}.{kind}'), type_name)
 
 
 def _descriptor(name, spec):
@@ -101,25 +95,26 @@ class WismPlannerNode(Node):
                 value = float(value)
                 self.set_parameters([Parameter(name, Parameter.Type.DOUBLE, value)])
             values[name] = value
-        self._path_publisher = self.create_publisher(Path, 'path', LATCHED)
-        self._waypoints_publisher = self.create_publisher(PoseArray, 'waypoints', LATCHED)
-        self._markers_publisher = self.create_publisher(MarkerArray, 'markers', LATCHED)
-        self._cost_publisher = self.create_publisher(Float64, 'best_cost', 10)
-        self._estimate_publisher = self.create_publisher(Float64, 'best_estimate', 10)
-        self._status_publisher = self.create_publisher(DiagnosticStatus, 'status', LATCHED)
+        self._outputs = {
+            endpoint.name: self.create_publisher(interface_type(endpoint.type), endpoint.name,
+                                                 _QOS[endpoint.qos])
+            for endpoint in ENDPOINTS if endpoint.role == 'pub'}
         self._service = PlanningService(values, on_result=self._publish_tour,
                                         on_progress=self._publish_cost, on_log=self._log,
                                         on_status=self._publish_status)
         self.add_pre_set_parameters_callback(self._integers_to_doubles)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
-        self.create_subscription(PoseArray, 'targets', self._on_pose_array, TARGETS_QOS)
-        self.create_subscription(PolygonStamped, 'targets_polygon', self._on_polygon,
-                                 TARGETS_QOS)
-        self.create_subscription(PoseStamped, 'start', self._on_start, TARGETS_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odometry, TARGETS_QOS)
-        self.create_subscription(PoseStamped, 'end_pose', self._on_end_pose, TARGETS_QOS)
-        self.create_service(Trigger, '~/cancel', self._on_cancel)
+        callbacks = {'targets': self._on_pose_array, 'targets_polygon': self._on_polygon,
+                     'start': self._on_start, 'odom': self._on_odometry,
+                     'end_pose': self._on_end_pose, '~/cancel': self._on_cancel}
+        for endpoint in ENDPOINTS:
+            if endpoint.role == 'sub':
+                self.create_subscription(interface_type(endpoint.type), endpoint.name,
+                                         callbacks[endpoint.name], _QOS[endpoint.qos])
+            elif endpoint.role == 'srv':
+                self.create_service(interface_type(endpoint.type), endpoint.name,
+                                    callbacks[endpoint.name])
         self._service.start()
         self.get_logger().info('loading the planner kernels (numba) in the background; '
                                'target sets that arrive meanwhile are queued')
@@ -187,9 +182,9 @@ class WismPlannerNode(Node):
         if not self.context.ok():
             return
         if math.isfinite(event.best_cost):
-            self._cost_publisher.publish(Float64(data=float(event.best_cost)))
+            self._outputs['best_cost'].publish(Float64(data=float(event.best_cost)))
         if math.isfinite(event.best_estimate):
-            self._estimate_publisher.publish(Float64(data=float(event.best_estimate)))
+            self._outputs['best_estimate'].publish(Float64(data=float(event.best_estimate)))
 
     def _publish_tour(self, request, tour, poses):
         if not self.context.ok():
@@ -198,20 +193,20 @@ class WismPlannerNode(Node):
         ordered = tour.points[tour.sequence]
         # Serialized straight from numpy (rclpy publishes bytes as they are): building
         # 92,000 PoseStamped objects took 2 s.
-        self._path_publisher.publish(path_to_cdr(poses, header))
-        self._waypoints_publisher.publish(pose_array_to_cdr(
+        self._outputs['path'].publish(path_to_cdr(poses, header))
+        self._outputs['waypoints'].publish(pose_array_to_cdr(
             ordered, tour.headings, header,
             None if tour.altitudes is None else tour.altitudes[tour.sequence]))
-        self._markers_publisher.publish(tour_markers(
+        self._outputs['markers'].publish(tour_markers(
             ordered, tour.headings, poses, header, self._marker_types,
             size=tour.turning_radius, start=tour.start,
             end=None if isinstance(tour.end, str) else tour.end))
-        self._cost_publisher.publish(Float64(data=float(tour.cost)))
+        self._outputs['best_cost'].publish(Float64(data=float(tour.cost)))
 
     def _publish_status(self, status):
         if not self.context.ok():
             return
-        self._status_publisher.publish(plan_status(status.level, status.message, status.values,
+        self._outputs['status'].publish(plan_status(status.level, status.message, status.values,
                                                    self.get_name(), self._status_types))
 
     def _log(self, level, message):
