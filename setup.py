@@ -25,6 +25,8 @@ _WHEELS = "; platform_system == 'Linux' and python_version >= '3.11' and python_
 ROS = ['ros-jazzy-rclpy[fastrtps]~=7.1' + _WHEELS, 'ros-jazzy-common-interfaces~=5.3' + _WHEELS]
 # Ray with its client ('ray://' addresses) for work that outgrows one machine.
 RAY = ['ray[client]~=2.60.0']
+# The documentation site's builders (rosdoc2 runs the same Sphinx on doc/).
+DOC = ['sphinx>=7', 'myst-parser>=2', 'sphinx-argparse>=0.4', 'furo']
 
 setup(
     name=package_name,
@@ -52,7 +54,9 @@ setup(
             # The linters `colcon test` runs, with the flake8 plugins ament's configuration uses.
             'ament-lint-flake8', 'ament-lint-pep257', 'flake8-quotes', 'flake8-import-order',
             'flake8-docstrings', 'flake8-builtins', 'flake8-comprehensions',
-        ],
+        ] + DOC,
+        # The documentation site (doc/; Sphinx, as rosdoc2 builds it).
+        'doc': DOC,
         # Fitting the surrogate (wism-train fit); planning never needs it.
         'train': ['torch>=2.1'],
         # Labelling and benchmark sweeps on a Ray cluster (--ray); planning never needs it.

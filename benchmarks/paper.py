@@ -22,9 +22,10 @@ baseline is the Euclidean TSP sequence (LKH) with IRIS headings (k_max 1024).  E
 deterministic methods (baseline, aa, sa) run once per instance.  Independent runs go
 to ``--workers`` processes, or with ``--ray ADDRESS`` to a Ray cluster, one CPU per run
 (``pip install -e '.[ray]'`` on every node).  Writes ``runs.csv`` (one row per run),
-``summary.csv`` and, per setup, ``cr_n{n}_d{d}.png`` (C_r against time, quartile boxes) and
-``tour_n{n}_d{d}_{method}.png`` (example tours); prints the summary and the fitness
-evaluation rates of WiSM-EA, WIRIS-EA and IRIS-EA at n = 100.
+``summary.csv``, ``provenance.json`` (the command, commit and machine, for
+``benchmarks/results.py``) and, per setup, ``cr_n{n}_d{d}.png`` (C_r against time,
+quartile boxes) and ``tour_n{n}_d{d}_{method}.png`` (example tours); prints the summary
+and the fitness evaluation rates of WiSM-EA, WIRIS-EA and IRIS-EA at n = 100.
 
 A short subset: `python benchmarks/paper.py --n 100 --density 1 --instances 3 --runs 2
 --time-limits 1 10 --methods wism-ea baseline aa --out bench-out`
@@ -33,8 +34,12 @@ A short subset: `python benchmarks/paper.py --n 100 --density 1 --instances 3 --
 import argparse
 import ast
 import csv
+import json
 import os
 from pathlib import Path
+import platform
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -86,6 +91,22 @@ def run_one(task):
             'estimate': tour.estimate, 'evaluations': tour.evaluations,
             'generations': tour.generations, 'lower_bound': tour.lower_bound,
             'sequence': tour.sequence, 'headings': tour.headings}
+
+
+def write_provenance(path):
+    """Write what made the results: the command, the commit and the machine."""
+    try:
+        commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True,
+                                text=True, cwd=Path(__file__).parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = 'unknown'
+    record = {'command': 'python benchmarks/paper.py ' + ' '.join(sys.argv[1:]),
+              'commit': commit,
+              'machine': f'{platform.machine()}, {os.cpu_count()} cores, Python '
+                         f'{platform.python_version()}',
+              'date': time.strftime('%Y-%m-%d')}
+    with open(path, 'w', encoding='utf-8') as stream:
+        json.dump(record, stream, indent=1)
 
 
 def summarise(rows):
@@ -205,6 +226,7 @@ def main():
             parser.error(str(error))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    write_provenance(out / 'provenance.json')
     tasks = []
     for n in args.n:
         for density in args.density:

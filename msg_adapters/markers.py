@@ -72,6 +72,7 @@ def tour_markers(points, headings, path, header, types: MarkerTypes, size: float
     :param size: the markers' scale in metres (e.g. the turning radius).
     :param start: the start pose (x, y, yaw) or None: a green arrow (``poses`` id 0).
     :param end: the end pose or None: a purple arrow (``poses`` id 1).
+
     The array starts with a DELETEALL, so the markers of an earlier tour go.  Beyond
     :data:`MAX_LABELLED_TARGETS` targets the headings are one LINE_LIST (a segment of
     ``size`` from each target) and no order labels are drawn.
