@@ -149,13 +149,8 @@ def brute_force(points, start, end, intervals, k=72):
 
 
 def private_domain_id() -> int:
-    """
-    Return a ROS domain id of this process's own, away from the default 0.
-
-    1..50, or from ``WISM_DOMAIN_BASE`` on (CI runs its two stages side by side, each
-    on its own range).
-    """
-    return int(os.environ.get('WISM_DOMAIN_BASE', '1')) + os.getpid() % 50
+    """Return a ROS domain id of this process's own (1..100), away from the default 0."""
+    return 1 + os.getpid() % 100
 
 
 def child_processes() -> list:

@@ -116,7 +116,9 @@ def test_cancellation_stops_a_slow_evaluator_promptly():
                     EAParameters(population_size=20, elite_size=2), evaluate=slow, seed=0,
                     should_stop=lambda: time.perf_counter() > stop_at)
     assert result.stop_reason == 'cancelled'
-    assert time.perf_counter() - t0 < 0.5
+    # Uncancelled it runs on (no time limit); a generous margin for a loaded machine (CI
+    # runs two suites side by side: 0.69 s seen).
+    assert time.perf_counter() - t0 < 2.0
     assert np.isfinite(result.estimate)
 
 
@@ -234,5 +236,7 @@ def test_cancellation_stops_a_slow_batch_evaluator_promptly():
                     EAParameters(population_size=20, elite_size=2), evaluate_many=slow_many,
                     seed=0, should_stop=lambda: time.perf_counter() > stop_at)
     assert result.stop_reason == 'cancelled'
-    assert time.perf_counter() - t0 < 0.5
+    # Uncancelled it runs on (no time limit); a generous margin for a loaded machine (CI
+    # runs two suites side by side: 0.69 s seen).
+    assert time.perf_counter() - t0 < 2.0
     assert np.isfinite(result.estimate)

@@ -385,16 +385,16 @@ def test_shutdown_mid_run_ends_the_worker_and_every_child(ros):
     assert not probe.inbox['path']
 
 
-def test_a_cold_start_answers_within_the_budget_once_ready(tmp_path):
+def test_a_fresh_process_answers_within_the_budget_once_ready():
     """
-    The node as `ros2 run` starts it, with the parameter file and an empty numba cache.
+    The node as `ros2 run` starts it, with the parameter file, in a process of its own.
 
     Once it logs "ready", the first path comes within time_limit + 0.3 s of the
-    publication (every kernel on the way was compiled in the warm-up); SIGINT ends it
-    cleanly.
+    publication (every kernel on the way was loaded in the warm-up; test_warm_up checks
+    that nothing compiles after it, from whatever cache); SIGINT ends it cleanly.
     """
     domain = private_domain_id()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), NUMBA_CACHE_DIR=str(tmp_path))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     node = subprocess.Popen(
         [sys.executable, '-m', 'wism_planner.node', '--ros-args', '--params-file',
          str(CONFIG), '-p', 'time_limit:=1.0', '-p', 'seed:=2'],

@@ -988,6 +988,15 @@ class _Run:
         """
         if self.problem.n > 3:
             self.construct()
+        else:
+            # The incumbent: input order, each heading along its leg to the next target.
+            order = np.arange(self.problem.n)
+            legs = self.problem.points[np.roll(order, -1)] - self.problem.points
+            headings = np.arctan2(legs[:, 1], legs[:, 0])
+            if self.vehicle:
+                self.offer_path(order, self.problem.clamp(order, headings))
+            else:
+                self.offer(order, headings)
         self.report('final')
 
         def on_path(sequence, headings, cost, lower_bound):
