@@ -18,7 +18,8 @@ The documentation's results tables, made from the benchmarks' CSVs (nothing type
 Every folder under ``doc/results/`` holds a ``summary.csv`` and a ``provenance.json`` that
 ``benchmarks/paper.py --out doc/results/NAME`` wrote; each becomes a table of mean C_r
 (quartiles below) per instance size, density and method, one per time limit, stamped with
-the command, commit and machine that made it.  Writes ``doc/results.md``; a test
+the command, commit and machine that made it, and the folder's ``cr_*.png`` figures (C_r
+against time) below.  Writes ``doc/results.md``; a test
 regenerates it and compares.
 
 `python benchmarks/results.py` (after e.g. `python benchmarks/paper.py --n 25 100 --density
@@ -53,7 +54,8 @@ def _number(text: str) -> float:
 def table(summary_rows, provenance) -> str:
     """Return one results folder as Markdown tables, one per time limit."""
     methods = sorted({row['method'] for row in summary_rows if row['method'] != 'baseline'})
-    limits = sorted({_number(row['time_limit']) for row in summary_rows})
+    limits = sorted({_number(row['time_limit']) for row in summary_rows
+                     if row['method'] != 'baseline'})
     setups = sorted({(int(row['n']), _number(row['density'])) for row in summary_rows})
     cells = {(int(r['n']), _number(r['density']), r['method'], _number(r['time_limit'])): r
              for r in summary_rows}
@@ -83,6 +85,10 @@ def page(results: Path = RESULTS) -> str:
         with open(folder / 'provenance.json', encoding='utf-8') as stream:
             provenance = json.load(stream)
         parts.append(f'\n## {folder.name}\n\n' + table(rows, provenance))
+        for figure in sorted(folder.glob('cr_*.png')):
+            # paper.py's C_r against time (the paper's Figs. 5-8), one per setup.
+            parts.append(f'\n![C_r against time, {figure.stem}](results/{folder.name}/'
+                         f'{figure.name})\n')
     return ''.join(parts)
 
 
