@@ -69,7 +69,7 @@ def test_every_node_parameter_and_endpoint_is_in_the_node_page(site):
     missing = [e.name for e in ENDPOINTS if e.name not in first_cells]
     assert not missing, f'topics missing from the node page: {missing}'
     for endpoint in ENDPOINTS:
-        assert endpoint.type in text
+        assert endpoint.type_name in text
 
 
 def test_every_cli_flag_is_in_the_cli_page(site):

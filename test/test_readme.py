@@ -107,7 +107,7 @@ def test_the_ros2_commands_name_the_nodes_interface():
         words = shlex.split(line)
         if words[:2] == ['ros2', 'topic'] and words[2] == 'pub':
             name, type_name, payload = words[-3:]
-            assert endpoints[name].role == 'sub' and endpoints[name].type == type_name, line
+            assert endpoints[name].role == 'sub' and endpoints[name].type_name == type_name, line
             _fill(interface_type(type_name)(), yaml.safe_load(payload))
         elif words[:2] == ['ros2', 'topic']:
             assert endpoints[words[-1]].role == 'pub', line

@@ -36,7 +36,7 @@ class Endpoint:
 
     name: str
     role: str
-    type: str
+    type_name: str
     qos: str
     description: str
 

@@ -96,7 +96,7 @@ class WismPlannerNode(Node):
                 self.set_parameters([Parameter(name, Parameter.Type.DOUBLE, value)])
             values[name] = value
         self._outputs = {
-            endpoint.name: self.create_publisher(interface_type(endpoint.type), endpoint.name,
+            endpoint.name: self.create_publisher(interface_type(endpoint.type_name), endpoint.name,
                                                  _QOS[endpoint.qos])
             for endpoint in ENDPOINTS if endpoint.role == 'pub'}
         self._service = PlanningService(values, on_result=self._publish_tour,
@@ -110,10 +110,10 @@ class WismPlannerNode(Node):
                      'end_pose': self._on_end_pose, '~/cancel': self._on_cancel}
         for endpoint in ENDPOINTS:
             if endpoint.role == 'sub':
-                self.create_subscription(interface_type(endpoint.type), endpoint.name,
+                self.create_subscription(interface_type(endpoint.type_name), endpoint.name,
                                          callbacks[endpoint.name], _QOS[endpoint.qos])
             elif endpoint.role == 'srv':
-                self.create_service(interface_type(endpoint.type), endpoint.name,
+                self.create_service(interface_type(endpoint.type_name), endpoint.name,
                                     callbacks[endpoint.name])
         self._service.start()
         self.get_logger().info('loading the planner kernels (numba) in the background; '
@@ -206,8 +206,8 @@ class WismPlannerNode(Node):
     def _publish_status(self, status):
         if not self.context.ok():
             return
-        self._outputs['status'].publish(plan_status(status.level, status.message, status.values,
-                                                   self.get_name(), self._status_types))
+        self._outputs['status'].publish(plan_status(
+            status.level, status.message, status.values, self.get_name(), self._status_types))
 
     def _log(self, level, message):
         # One call line per severity: rclpy raises when a line logs at two.

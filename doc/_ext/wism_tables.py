@@ -77,7 +77,7 @@ class EndpointsDirective(Directive):
     def run(self):
         from wism_planner.interface import ENDPOINTS, QOS
 
-        rows = [[f'`{e.name}`', e.role, e.type, QOS[e.qos], e.description] for e in ENDPOINTS]
+        rows = [[f'`{e.name}`', e.role, e.type_name, QOS[e.qos], e.description] for e in ENDPOINTS]
         return [_table(self, ['name', 'role', 'type', 'QoS', 'description'], rows,
                        [14, 5, 24, 18, 40])]
 
