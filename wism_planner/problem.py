@@ -190,7 +190,8 @@ class Problem:
 
     def clamp(self, sequence, headings) -> np.ndarray:
         """Return ``headings`` (sequence order) moved into their intervals (nearer bound)."""
-        headings = np.asarray(headings, dtype=np.float64)
+        # A copy: a read-only array (a Tour's) would be another signature of the kernel.
+        headings = np.array(headings, dtype=np.float64)
         if self.heading_intervals is None:
             return np.mod(headings, TWO_PI)
         bounds = self.heading_intervals[np.asarray(sequence)]

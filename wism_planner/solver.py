@@ -649,7 +649,9 @@ class _Run:
                  method):
         self.problem = problem
         self.depot = None
-        self.points = problem.points
+        # Writable, as the depot's stack is: a read-only array is another numba signature
+        # (a second compile of every kernel it reaches).
+        self.points = problem.points.copy()
         if problem.closed and problem.start is not None and problem.n > 3 and \
                 not np.any(np.all(problem.points == problem.start[:2], axis=1)):
             self.depot = problem.n
