@@ -807,6 +807,12 @@ class _Run:
             self.report()
         return True
 
+    def offer_result(self, sequence, headings, lower_bound=math.nan) -> bool:
+        """Offer a result of the problem itself: a path (vehicle) or a plain closed tour."""
+        if self.vehicle:
+            return self.offer_path(sequence, headings, lower_bound)
+        return self.offer(sequence, headings, lower_bound)
+
     def targets_of(self, sequence, headings):
         """Return a searched tour as the targets' cyclic order from the depot, and headings."""
         if self.depot is None:
@@ -991,25 +997,16 @@ class _Run:
         if self.problem.n > 3:
             self.construct()
         else:
-            # The incumbent: input order, each heading along its leg to the next target.
+            # The incumbent: input order with chord headings.
             order = np.arange(self.problem.n)
-            legs = self.problem.points[np.roll(order, -1)] - self.problem.points
-            headings = np.arctan2(legs[:, 1], legs[:, 0])
-            if self.vehicle:
-                self.offer_path(order, self.problem.clamp(order, headings))
-            else:
-                self.offer(order, headings)
+            self.offer_result(order, self.problem.clamp(
+                order, bisector_headings(self.problem.points, order)))
         self.report('final')
-
-        def on_path(sequence, headings, cost, lower_bound):
-            if self.vehicle:
-                self.offer_path(sequence, headings)
-            else:
-                self.offer(sequence, headings)
-
         result = solve_exact(self.problem, self.deadline, upper_bound=self.best_cost(),
                              k_max=self.params.final.k_max,
-                             gap_tolerance=self.params.final.gap_tolerance, on_path=on_path)
+                             gap_tolerance=self.params.final.gap_tolerance,
+                             on_path=lambda sequence, headings, *_: self.offer_result(
+                                 sequence, headings))
         if self.vehicle:
             self.path = (*self.path[:3], min(result.lower_bound, self.path[2]))
         else:
@@ -1070,7 +1067,7 @@ class _Run:
         if locations == 1:
             # One target, no pose: a path of length 0 at any allowed heading.
             heading = [self.problem.intervals()[0, 0] % (2.0 * math.pi)]
-            (self.offer_path if self.vehicle else self.offer)([0], heading, 0.0)
+            self.offer_result([0], heading, 0.0)
             self.stop_reason = self.final_reason = StopReason.EXACT
             return
         if self.problem.n <= 3 and self.vehicle or \
