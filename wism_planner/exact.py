@@ -249,19 +249,18 @@ def solve_exact(problem: Problem, deadline: Deadline, *, upper_bound: float = ma
     if n > MAX_TARGETS:
         raise ValueError(f'problem must have at most {MAX_TARGETS} targets; got {n}')
     r = problem.turning_radius
-    # The locations: targets, then the start and end poses.
-    points, intervals = [problem.points], [problem.intervals()]
+    # The locations: targets, then the start and end poses (the path's chain, reordered).
+    chain_points, chain_intervals, _, first = problem.chain(np.arange(n))
+    order = list(range(first, first + n))
     start = end = -1
     if problem.start is not None:
-        start = n
-        points.append(np.array([problem.start[:2]]))
-        intervals.append(np.array([[problem.start[2] % TWO_PI, 0.0]]))
+        start = len(order)
+        order.append(0)
     if problem.end_pose is not None:
-        end = n + (start >= 0)
-        points.append(np.array([problem.end_pose[:2]]))
-        intervals.append(np.array([[problem.end_pose[2] % TWO_PI, 0.0]]))
-    unit = np.ascontiguousarray(np.vstack(points) / r)
-    starts, widths, counts = _pieces(np.ascontiguousarray(np.vstack(intervals)), int(pieces))
+        end = len(order)
+        order.append(len(chain_points) - 1)
+    unit = np.ascontiguousarray(chain_points[order] / r)
+    starts, widths, counts = _pieces(np.ascontiguousarray(chain_intervals[order]), int(pieces))
     table = _bound_table(unit, starts, widths, counts)
     closed = problem.closed
     from_target = closed and start < 0
