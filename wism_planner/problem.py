@@ -190,12 +190,11 @@ class Problem:
 
     def clamp(self, sequence, headings) -> np.ndarray:
         """Return ``headings`` (sequence order) moved into their intervals (nearer bound)."""
-        # A copy: a read-only array (a Tour's) would be another signature of the kernel.
-        headings = np.array(headings, dtype=np.float64)
         if self.heading_intervals is None:
-            return np.mod(headings, TWO_PI)
+            return np.mod(np.asarray(headings, dtype=np.float64), TWO_PI)
         bounds = self.heading_intervals[np.asarray(sequence)]
-        return clamp_headings(headings, np.ascontiguousarray(bounds))
+        # A copy: a read-only array (a Tour's) would be another signature of the kernel.
+        return clamp_headings(np.array(headings, dtype=np.float64), np.ascontiguousarray(bounds))
 
     def embed(self, sequence, headings):
         """
