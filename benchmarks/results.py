@@ -47,17 +47,13 @@ the machine that made it.
 """
 
 
-def _number(text: str) -> float:
-    return float(text)
-
-
 def table(summary_rows, provenance) -> str:
     """Return one results folder as Markdown tables, one per time limit."""
     methods = sorted({row['method'] for row in summary_rows if row['method'] != 'baseline'})
-    limits = sorted({_number(row['time_limit']) for row in summary_rows
+    limits = sorted({float(row['time_limit']) for row in summary_rows
                      if row['method'] != 'baseline'})
-    setups = sorted({(int(row['n']), _number(row['density'])) for row in summary_rows})
-    cells = {(int(r['n']), _number(r['density']), r['method'], _number(r['time_limit'])): r
+    setups = sorted({(int(row['n']), float(row['density'])) for row in summary_rows})
+    cells = {(int(r['n']), float(r['density']), r['method'], float(r['time_limit'])): r
              for r in summary_rows}
     parts = [f"Command: `{provenance['command']}`; commit `{provenance['commit']}`; machine: "
              f"{provenance['machine']}; {provenance['date']}.\n"]
@@ -70,8 +66,8 @@ def table(summary_rows, provenance) -> str:
             for method in methods:
                 cell = cells.get((n, density, method, limit))
                 row.append('–' if cell is None else
-                           f"{_number(cell['mean_c_r']):.3f} ({_number(cell['q1']):.3f}–"
-                           f"{_number(cell['q3']):.3f}; {cell['runs']})")
+                           f"{float(cell['mean_c_r']):.3f} ({float(cell['q1']):.3f}–"
+                           f"{float(cell['q3']):.3f}; {cell['runs']})")
             parts.append('| ' + ' | '.join(row) + ' |\n')
     return ''.join(parts)
 

@@ -72,6 +72,12 @@ def poses_to_path(poses, header, types: MessageTypes):
     return types.Path(header=header, poses=stamped)
 
 
+def _check_waypoints(points, headings):
+    if len(points) != len(headings):
+        raise ValueError(f'waypoints need one heading per point; got {len(points)} points '
+                         f'and {len(headings)} headings')
+
+
 def waypoints_to_pose_array(points, headings, header, types: MessageTypes, altitudes=None):
     """
     Return a geometry_msgs/msg/PoseArray of targets (N, 2) with headings (N,) in radians.
@@ -80,9 +86,7 @@ def waypoints_to_pose_array(points, headings, header, types: MessageTypes, altit
 
     :raises ValueError: if there are not as many headings as points, or one is not finite.
     """
-    if len(points) != len(headings):
-        raise ValueError(f'waypoints need one heading per point; got {len(points)} points '
-                         f'and {len(headings)} headings')
+    _check_waypoints(points, headings)
     heights = [0.0] * len(points) if altitudes is None else altitudes
     poses = [_pose(types, x, y, yaw, z) for (x, y), yaw, z in zip(points, headings, heights)]
     return types.PoseArray(header=header, poses=poses)
@@ -147,9 +151,7 @@ def path_to_cdr(poses, header) -> bytes:
 
 def pose_array_to_cdr(points, headings, header, altitudes=None) -> bytes:
     """Return the serialized geometry_msgs/msg/PoseArray of :func:`waypoints_to_pose_array`."""
-    if len(points) != len(headings):
-        raise ValueError(f'waypoints need one heading per point; got {len(points)} points '
-                         f'and {len(headings)} headings')
+    _check_waypoints(points, headings)
     points = np.asarray(points, dtype=np.float64).reshape(len(headings), 2)
     columns = [points, np.asarray(headings, dtype=np.float64)[:, None]]
     if altitudes is not None:

@@ -655,10 +655,8 @@ def sample_legs(starts, ends, turning_radius: float, step: float):
     """
     a = _as_configurations(starts, 'starts')
     b = _as_configurations(ends, 'ends')
-    step = float(step)
-    if not (math.isfinite(step) and step > 0.0):
-        raise ValueError(f'step must be a positive finite number; got {step!r}')
-    return _sample_legs(a, b, check_turning_radius(turning_radius), step, _WORD_STEERING)
+    return _sample_legs(a, b, check_turning_radius(turning_radius),
+                        check_positive_number(step, 'step'), _WORD_STEERING)
 
 
 def _as_configurations(array, name):
