@@ -24,6 +24,7 @@ import pytest
 from support import brute_force, chain_of, dense_optimum
 from wism_planner import plan_tour, solve_dtp
 from wism_planner.dubins import dubins_length
+from wism_planner.problem import Problem
 from wism_planner.solver import METHODS, warm_up
 
 START = (0.3, -0.4, 2.0)
@@ -238,3 +239,56 @@ def test_a_tolerance_is_never_longer_than_the_fixed_headings_of_its_order(tolera
     poses = [START] + [(*points[t], headings[t]) for t in tour.sequence]
     fixed = sum(dubins_length(a, b) for a, b in zip(poses, poses[1:]))
     assert tour.cost <= fixed + 1e-9
+
+
+@pytest.mark.parametrize('start', [None, START], ids=['no start', 'start'])
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+def test_leg_weights_are_the_legs_of_every_path(start, end):
+    rng = np.random.default_rng(12)
+    n = 6
+    points = rng.uniform(-3.0, 3.0, (n, 2))
+    intervals = np.column_stack([rng.uniform(0.0, TWO_PI, n), [0.0, 0.0, 0.5, 1.5, 7.0, 7.0]])
+    problem = Problem(points, start=start, end=end, heading_intervals=intervals)
+    headings = rng.uniform(0.0, TWO_PI, n)
+    weights = problem.leg_weights(headings)
+    depot = end != 'closed' or start is not None
+    assert weights.shape == (n + depot, n + depot)
+    for order in itertools.permutations(range(n)):
+        cities = list(order) + [n] * depot
+        through = sum(weights[a, b] for a, b in zip(cities, cities[1:] + cities[:1]))
+        locations, _ = chain_of(points, None, order, start, end)
+        poses = [(*xy, h) for xy, h in zip(locations, ([start[2]] if start else []) +
+                                           list(headings[list(order)]) +
+                                           ([] if isinstance(end, str) else [end[2]]))]
+        legs = list(zip(poses, poses[1:] + poses[:1]))
+        if end != 'closed':
+            legs = legs[:-1]
+        assert through == pytest.approx(sum(dubins_length(a, b) for a, b in legs), rel=1e-9)
+    chords = problem.leg_weights()
+    # Free ends: a leg along its chord is the straight line; fixed ends: the poses' leg.
+    assert chords[4, 5] == pytest.approx(math.dist(points[4], points[5]), rel=1e-12)
+    assert chords[0, 1] == pytest.approx(dubins_length((*points[0], intervals[0, 0]),
+                                                       (*points[1], intervals[1, 0])), rel=1e-9)
+
+
+@pytest.mark.parametrize('end', ['closed', 'open'])
+def test_one_way_rows_are_driven_the_way_their_headings_point(end):
+    # Four rows of targets that must all be crossed eastwards (+- pi/8), 3 turning radii
+    # apart, in shuffled input order: the row-by-row path (each row east, then back to
+    # the next row's west end) is feasible, so the plan must be no longer; a
+    # Euclidean order drives every other row westwards, a loop at each of its targets.
+    rows, columns = 4, 7
+    grid = np.array([(2.0 * c, 3.0 * r) for r in range(rows) for c in range(columns)])
+    shuffle = np.random.default_rng(4).permutation(len(grid))
+    points = grid[shuffle]
+    tolerance = math.pi / 8
+    intervals = np.column_stack([np.full(len(grid), -tolerance),
+                                 np.full(len(grid), 2.0 * tolerance)])
+    tour = plan_tour(points, time_limit=2.0, seed=3, end=end, heading_intervals=intervals)
+    assert_path(tour, intervals)
+    poses = [(*grid[k], 0.0) for k in range(len(grid))]
+    legs = list(zip(poses, poses[1:] + poses[:1]))
+    if end == 'open':
+        legs = legs[:-1]
+    row_by_row = sum(dubins_length(a, b) for a, b in legs)
+    assert tour.cost <= row_by_row + 1e-9

@@ -42,6 +42,9 @@ from .validation import check_heading_intervals, check_points, check_pose
 #: The end modes besides an end pose (x, y, heading).
 END_MODES = ('closed', 'open')
 
+# Pairs of targets per block of :meth:`Problem.leg_weights` (the deadline is checked between).
+_WEIGHT_PAIRS = 250_000
+
 
 def tolerance_intervals(headings, tolerance: float) -> np.ndarray:
     """Return the (n, 2) heading intervals ``headings`` +- ``tolerance`` (rad) as (low, width)."""
@@ -236,6 +239,63 @@ class Problem:
             cost += dubins_lengths(previous, np.tile(tail[:3], (len(states), 1)), r)
         cut = int(np.argmin(cost))
         return float(cost[cut]), cut
+
+    @property
+    def depot(self) -> bool:
+        """Whether :meth:`leg_weights` adds a depot: the path has poses or an open end."""
+        return not self.closed or self.start is not None
+
+    def leg_weights(self, headings=None, deadline=None) -> np.ndarray | None:
+        """
+        Return the asymmetric matrix (m) of the path's legs between targets, for an ATSP.
+
+        Entry [i, j] is the Dubins length from target i to target j: with ``headings``
+        (n,) (one per target) at those; without, each leg at the chord direction
+        moved into both ends' intervals (a free target's leg is then the straight
+        line).  With :attr:`depot` one more city, n, stands for the poses: leaving it
+        costs the leg from the start pose (0 without one), entering it the leg to the
+        start pose (closed), to the end pose, or 0 (open); a tour through the cities
+        is then the path that starts after the depot.  None once ``deadline`` expired.
+        """
+        n, r = self.n, self.turning_radius
+        points, bounds = self.points, self.intervals()
+        if headings is not None:
+            headings = np.mod(np.asarray(headings, dtype=np.float64), TWO_PI)
+
+        def legs(tails, tail_bounds, heads, head_bounds, tail_headings, head_headings):
+            # The Dubins lengths tails[k] -> heads[k]; poses (bounds None) keep their heading.
+            if tail_headings is None or head_headings is None:
+                chord = np.arctan2(heads[:, 1] - tails[:, 1], heads[:, 0] - tails[:, 0])
+            if tail_headings is None:
+                tail_headings = clamp_headings(chord, np.ascontiguousarray(tail_bounds))
+            if head_headings is None:
+                head_headings = clamp_headings(chord.copy(), np.ascontiguousarray(head_bounds))
+            return dubins_lengths(np.column_stack([tails, tail_headings]),
+                                  np.column_stack([heads, head_headings]), r)
+
+        size = n + self.depot
+        weights = np.zeros((size, size))
+        columns = np.arange(n)
+        rows = max(1, _WEIGHT_PAIRS // n)
+        for first in range(0, n, rows):
+            if deadline is not None and deadline.expired():
+                return None
+            last = min(first + rows, n)
+            tail = np.repeat(np.arange(first, last), n)
+            head = np.tile(columns, last - first)
+            weights[first:last, :n] = legs(
+                points[tail], bounds[tail], points[head], bounds[head],
+                None if headings is None else headings[tail],
+                None if headings is None else headings[head]).reshape(-1, n)
+        np.fill_diagonal(weights, 0.0)
+        if self.start is not None:
+            weights[n, :n] = legs(np.tile(self.start[:2], (n, 1)), None, points, bounds,
+                                  np.full(n, self.start[2]), headings)
+        tail_pose = self.start if self.closed else self.end_pose
+        if tail_pose is not None:
+            weights[:n, n] = legs(points, bounds, np.tile(tail_pose[:2], (n, 1)), None,
+                                  headings, np.full(n, tail_pose[2]))
+        return weights
 
     def solve_headings(self, sequence, headings=None, **iris):
         """

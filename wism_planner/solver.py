@@ -56,9 +56,9 @@ import numpy as np
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline, StopReason
 from .dtp import IrisParameters, leg_heading_tour, relative_gap, solve_dtp
-from .dubins import dubins_lengths
 from .ea import check_seed, EAParameters, evolve, random_population
-from .etsp import euclidean_tour, solve_atsp, start_at_zero, start_etsp, warn_lkh_missing
+from .etsp import (euclidean_tour, lkh_available, solve_atsp, start_at_zero, start_etsp,
+                   warn_lkh_missing)
 from .exact import MAX_TARGETS, solve_exact
 from .exact_search import BackgroundSearch, improve_tour, next_round, search_round
 from .local_search import surrogate_two_opt
@@ -310,6 +310,19 @@ _MEMETIC_ROUND_SECONDS = 0.5
 _EA_MIN_SECONDS_PER_TARGET = 2e-3
 # Fixed headings: the asymmetric Dubins matrix is built for at most this many targets.
 _ATSP_MAX_TARGETS = 2000
+# The heading-aware ATSP (awism-ea on targets with heading intervals): its IRIS's
+# resolution and gap per round, and the least relative gain of a round that goes on.
+_ALTERNATE_K_MAX = 64
+_ALTERNATE_GAP = 5e-3
+_ALTERNATE_GAIN = 1e-4
+# LKH's time for a good tour of the path's ATSP, per pair of targets (n = 100: 0.19 s,
+# 500: 4.3 s; cut short, its tour is far longer), and the share of the budget that the
+# first one may take when awism-ea alternates.
+_ATSP_SECONDS_PER_PAIR = 2e-5
+_ALTERNATE_ATSP_SHARE = 0.5
+# The constrained share (mean of 1 - width / 2 pi over the targets) from which awism-ea
+# alternates instead of searching closed tours with its surrogate.
+_ALTERNATE_SHARE = 0.075
 # awism-ea leaves LKH out when the search has less than this many seconds per target:
 # LKH could not finish (with Delaunay candidates it takes about 1 ms per target).
 _LKH_SECONDS_PER_TARGET = 5e-4
@@ -1013,53 +1026,98 @@ class _Run:
             self.lower_bound = min(result.lower_bound, self.cost)
         self.stop_reason = self.search_reason = self.final_reason = result.stop_reason
 
-    def solve_atsp(self):
+    def atsp_order(self, headings, deadline, what=None):
         """
-        Order fixed-heading targets by LKH on the asymmetric Dubins matrix of the path.
+        Return the targets' order of LKH on the path's ATSP (:meth:`Problem.leg_weights`).
 
-        One city per target, and a depot for the start and end poses: leaving it costs
-        the leg from the start pose (0 without one), entering it the leg to the start
-        pose (closed), to the end pose, or 0 (open).  Kept if shorter than the
-        incumbent; LKH missing, failing or out of time leaves the incumbent.
+        ``headings`` (one per target) fix the legs' ends, None moves each leg's chord
+        into its intervals.  None when LKH is missing, fails (a warning) or runs out of
+        ``deadline`` (then ``what``, unless None, is recorded as cut).
         """
-        self.report('lkh')
         problem = self.problem
-        n = problem.n
-        if n > _ATSP_MAX_TARGETS:
-            self.warnings.append(f'fixed headings: {n} targets exceed the ATSP limit of '
-                                 f'{_ATSP_MAX_TARGETS}; the Euclidean order is kept')
-            return
-        poses = np.column_stack([problem.points, problem.intervals()[:, 0]])
-        depot = not problem.closed or problem.start is not None
-        weights = np.zeros((n + depot, n + depot))
-        for row in range(n):
-            weights[row, :n] = dubins_lengths(np.tile(poses[row], (n, 1)), poses, self.r)
-            if self.deadline.expired():
-                self.cut('the fixed-heading ATSP')
-                return
-        if depot:
-            if problem.start is not None:
-                weights[n, :n] = dubins_lengths(np.tile(problem.start[:3], (n, 1)), poses,
-                                                self.r)
-            tail = problem.start if problem.closed else problem.end_pose
-            if tail is not None:
-                weights[:n, n] = dubins_lengths(poses, np.tile(tail[:3], (n, 1)), self.r)
+        weights = problem.leg_weights(headings, deadline)
         try:
-            tour = solve_atsp(weights, deadline=self.deadline)
+            tour = None if weights is None else solve_atsp(weights, deadline=deadline)
         except ImportError:
             warn_lkh_missing()
-            return
+            return None
         except RuntimeError as error:
-            self.warnings.append(f'fixed headings: LKH failed and was left out ({error}); the '
-                                 'Euclidean order is kept')
-            return
+            self.warnings.append(f'LKH failed and was left out: {error}')
+            return None
         if tour is None:
-            self.cut('the fixed-heading ATSP')
-            return
+            if what is not None:
+                self.cut(what)
+            return None
         tour = np.asarray(tour, dtype=np.int64)
-        if depot:
-            tour = np.roll(tour, -int(np.flatnonzero(tour == n)[0]))[1:]
-        self.offer_path(tour, poses[tour, 2] % (2.0 * math.pi))
+        if problem.depot:
+            tour = np.roll(tour, -int(np.flatnonzero(tour == problem.n)[0]))[1:]
+        return tour
+
+    def solve_atsp(self):
+        """Order fixed-heading targets by LKH on the ATSP; kept if shorter than the incumbent."""
+        self.report('lkh')
+        problem = self.problem
+        if problem.n > _ATSP_MAX_TARGETS:
+            self.warnings.append(f'fixed headings: {problem.n} targets exceed the ATSP limit of '
+                                 f'{_ATSP_MAX_TARGETS}; the Euclidean order is kept')
+            return
+        headings = problem.intervals()[:, 0] % (2.0 * math.pi)
+        order = self.atsp_order(headings, self.deadline, 'the fixed-heading ATSP')
+        if order is not None:
+            self.offer_path(order, headings[order])
+
+    def atsp_fits(self, seconds: float) -> bool:
+        """Whether LKH is expected to solve the path's ATSP well within ``seconds``."""
+        return self.problem.n <= _ATSP_MAX_TARGETS and \
+            _ATSP_SECONDS_PER_PAIR * self.problem.n ** 2 <= seconds
+
+    def alternates(self) -> bool:
+        """
+        Whether awism-ea alternates ATSP orders and IRIS headings (:meth:`alternate`).
+
+        It does when the targets' intervals constrain enough of the headings (a mean
+        of 1 - width / 2 pi of at least _ALTERNATE_SHARE: measured at n = 100, d = 1,
+        intervals of +- pi/8 on 10 % of the targets it is 10 % shorter than the
+        surrogate's search, on 5 % 5 % longer), LKH is there and the ATSP fits.
+        """
+        intervals = self.problem.heading_intervals
+        budget = self.deadline.end - self.deadline.start
+        if intervals is None or not self.atsp_fits(_ALTERNATE_ATSP_SHARE * budget) or \
+                self.counted() or not lkh_available():
+            return False
+        constrained = 1.0 - np.minimum(intervals[:, 1], 2.0 * math.pi) / (2.0 * math.pi)
+        return float(np.mean(constrained)) >= _ALTERNATE_SHARE
+
+    def alternate(self, end):
+        """
+        Alternate orders and headings until ``end``, or until a round gains nothing.
+
+        The order: LKH on the path's ATSP with each target at its heading of the best
+        path (the first round: every leg along its chord, moved into the intervals); the
+        headings: IRIS over that order's path.  Each step is a true path no longer than
+        the last (the ATSP's tour at the old headings, then IRIS from them), so the best
+        path only shortens.  Only a first round that LKH could not finish is a cut.
+        """
+        deadline = self.deadline.until(end)
+        self.report('search')
+        headings = None
+        while not deadline.expired():
+            before = self.path[2]
+            order = self.atsp_order(headings, deadline,
+                                    'the heading-aware ATSP' if headings is None else None)
+            if order is None or deadline.expired():
+                return
+            start = None if headings is None else headings[order]
+            if start is not None:
+                self.offer_path(order, start)
+            path_headings, solution = self.problem.solve_headings(
+                order, start, k_max=_ALTERNATE_K_MAX, gap_tolerance=_ALTERNATE_GAP,
+                time_limit=max(deadline.remaining(), 1e-4), should_stop=deadline.cancelled)
+            self.offer_path(order, path_headings, solution.lower_bound)
+            if headings is not None and not self.path[2] < before * (1.0 - _ALTERNATE_GAIN):
+                return
+            headings = np.empty(self.problem.n)
+            headings[self.path[0]] = self.path[1]
 
     def solve(self, method, seed):
         locations = self.problem.n + (self.problem.start is not None) + \
@@ -1105,6 +1163,18 @@ class _Run:
             self.seed_incumbent()
             self.memetic(seed, self.deadline.end - reserve)
             self.stop_reason = self.search_reason = StopReason.DONE
+            reason = self.final()
+            if reason in (StopReason.CANCELLED, StopReason.TIME_LIMIT):
+                self.stop_reason = reason
+            return
+        if method == 'awism-ea' and self.initial is None and self.alternates():
+            # Constrained headings: the order must know them, the surrogate does not.
+            self.construct()
+            self.alternate(self.deadline.end - reserve)
+            if self.stop_reason == StopReason.DONE:
+                self.stop_reason = StopReason.CANCELLED if self.deadline.cancelled() else \
+                    StopReason.DONE
+            self.search_reason = self.stop_reason
             reason = self.final()
             if reason in (StopReason.CANCELLED, StopReason.TIME_LIMIT):
                 self.stop_reason = reason
