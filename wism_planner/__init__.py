@@ -27,8 +27,10 @@ from .dtp import DTPSolution, IrisParameters, solve_dtp
 from .dubins import dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver
 from .ea import EAParameters
 from .intervals import dip_length
-from .solver import FitnessParameters, plan_tour, PlanParameters, SearchLimits, Tour
+from .parameters import FitnessParameters, PlanParameters, SearchLimits
+from .solver import plan_tour
 from .surrogate import load_model, ModelFileError, SurrogateModel, TourEstimator
+from .tour import Tour
 
 __all__ = [
     'DTPSolution',

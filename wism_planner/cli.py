@@ -304,7 +304,7 @@ _MAX_PATH_POSES = 1_000_000
 
 def _planner_options(parser):
     """Add a flag for every option of plan_tour, from its declaration (default: unset)."""
-    from .solver import PlanParameters
+    from .parameters import PlanParameters
     from .validation import Flag, Interval
 
     group = parser.add_argument_group(
@@ -329,7 +329,7 @@ def _planner_options(parser):
 
 def plan_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``wism-plan``."""
-    from .solver import DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS
+    from .parameters import DEFAULT_METHOD, DEFAULT_TIME_LIMIT, METHODS
 
     parser = argparse.ArgumentParser(
         prog='wism-plan',

@@ -25,7 +25,7 @@ def plot_tour(path, points, sequence, headings, turning_radius: float, title: st
     """
     Write a PNG of the targets, the tour and the headings at the targets.
 
-    With ``tour`` (a :class:`~wism_planner.solver.Tour`), its whole path: the start and
+    With ``tour`` (a :class:`~wism_planner.tour.Tour`), its whole path: the start and
     end poses and the targets' heading intervals are drawn too.
     """
     import matplotlib

@@ -75,7 +75,7 @@ def initial_order(problem, initial):
     """
     Return (order, headings, matched) of ``initial`` for ``problem``'s targets.
 
-    ``initial`` is a :class:`~wism_planner.solver.Tour` (or its ``to_dict`` record, which
+    ``initial`` is a :class:`~wism_planner.tour.Tour` (or its ``to_dict`` record, which
     holds its targets), whose visiting order is matched by position
     (:func:`match_targets`), or a permutation of the new targets' indices.  ``order``
     lists the new indices it covers, ``headings`` (rad) the earlier tour's there (chord

@@ -203,7 +203,7 @@ class PlanningService:
     :param on_result: called as ``on_result(request, tour, poses)`` for every finished
         plan; ``poses`` is the sampled path, (M, 3) rows of x, y (m), yaw (rad).
     :param on_progress: called as ``on_progress(request, event)`` with a
-        :class:`~wism_planner.solver.PlanProgress` at most ``cost_rate`` times per
+        :class:`~wism_planner.tour.PlanProgress` at most ``cost_rate`` times per
         second (the final cost comes with the result).
     :param on_log: called as ``on_log(level, message)``, level 'info', 'warning' or
         'error'.
