@@ -129,7 +129,9 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
     by its best cut and direction (and the start pose inserted), whose headings IRIS
     finds over the whole path, poses and intervals included.  With every heading fixed
     (width 0) the problem is an asymmetric TSP on Dubins lengths: LKH solves it (any
-    method).
+    method); where the intervals constrain the headings, ``awism-ea`` orders the targets
+    by LKH on that ATSP instead, alternating with IRIS headings
+    (:meth:`~wism_planner.methods.Run.alternate`).
 
     Every method first holds an incumbent within milliseconds (our Euclidean tour with
     quick headings); what follows only replaces it by a shorter true-length tour, so
