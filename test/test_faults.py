@@ -67,6 +67,19 @@ def test_a_failing_lkh_leaves_the_fixed_heading_order_to_the_incumbent(broken_lk
     assert any('LKH failed' in warning for warning in tour.warnings), tour.warnings
 
 
+def test_a_failing_lkh_leaves_the_heading_aware_order_to_the_incumbent(broken_lkh):
+    # Narrow intervals: awism-ea alternates LKH orders on the path's ATSP with IRIS.
+    lows = np.linspace(0.0, 6.0, len(POINTS))
+    intervals = np.column_stack([lows, np.full(len(POINTS), 0.4)])
+    tour = plan_tour(POINTS, time_limit=2.0, seed=1, start=(0.0, 0.0, 1.0), end='open',
+                     heading_intervals=intervals)
+    assert_valid(tour)
+    offsets = np.mod(tour.headings - lows[tour.sequence], 2.0 * math.pi)
+    assert np.all(offsets <= 0.4 + 1e-9)
+    assert any('LKH failed' in warning for warning in tour.warnings), tour.warnings
+    assert child_processes() == []
+
+
 def test_a_missing_elkai_is_said_once_per_process_not_per_plan(monkeypatch):
     monkeypatch.setattr(etsp, 'lkh_available', lambda: False)
     etsp.warn_lkh_missing.cache_clear()

@@ -21,7 +21,7 @@ import time
 import numpy as np
 import pytest
 
-from support import brute_force, chain_of, dense_optimum
+from support import brute_force, chain_of, child_processes, dense_optimum
 from wism_planner import plan_tour, solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.problem import Problem
@@ -162,6 +162,25 @@ def test_cancel_ends_a_vehicle_plan():
     assert time.perf_counter() - started < 0.3 + 0.5
     assert tour.stop_reason == 'cancelled'
     assert_path(tour)
+
+
+def test_cancel_ends_the_heading_aware_atsp():
+    # +- pi/8 on every target: the alternating ATSP and IRIS rounds (LKH in a child).
+    rng = np.random.default_rng(8)
+    n = 150
+    points = rng.uniform(-12.0, 12.0, (n, 2))
+    intervals = np.column_stack([rng.uniform(0.0, TWO_PI, n), np.full(n, math.pi / 4)])
+    # The timing is the plan's, not numba's first compile.
+    warm_up()
+    for after in (0.05, 0.3, 0.6):
+        started = time.perf_counter()
+        tour = plan_tour(points, time_limit=30.0, seed=1, start=START, end='closed',
+                         heading_intervals=intervals,
+                         should_stop=lambda: time.perf_counter() - started > after)
+        assert time.perf_counter() - started < after + 1.0
+        assert tour.stop_reason == 'cancelled'
+        assert_path(tour, intervals)
+        assert child_processes() == []
 
 
 def test_iris_lower_bound_holds_inside_intervals():
