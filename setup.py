@@ -46,7 +46,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*')),
     ],
     install_requires=['setuptools', 'numpy>=1.23', 'numba>=0.57', 'elkai>=2.0,<3',
-                      'matplotlib>=3.5'],
+                      'matplotlib>=3.5', 'highspy>=1.7'],
     extras_require={
         'ros': ROS,
         'test': ROS + RAY + [

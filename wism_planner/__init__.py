@@ -23,6 +23,7 @@ IRIS (:func:`solve_dtp`), the Dubins Interval Problem bound (:func:`dip_length`)
 Dubins maneuvers.  Nothing here needs ROS.
 """
 
+from .bound import dtsp_lower_bound, LowerBound
 from .dtp import DTPSolution, IrisParameters, solve_dtp
 from .dubins import dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver
 from .ea import EAParameters
@@ -35,6 +36,7 @@ from .tour import Tour
 __all__ = [
     'DTPSolution',
     'dip_length',
+    'dtsp_lower_bound',
     'dubins_length',
     'dubins_lengths',
     'dubins_maneuver',
@@ -42,6 +44,7 @@ __all__ = [
     'FitnessParameters',
     'IrisParameters',
     'load_model',
+    'LowerBound',
     'ModelFileError',
     'plan_tour',
     'PlanParameters',
