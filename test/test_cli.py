@@ -133,6 +133,8 @@ def test_plan_writes_json_csv_and_picture(tmp_path, capsys):
     (['--random', '10', '--model', '/nonexistent/model.npz'], 'does not exist'),
     (['--random', '1099511627776'], 'not enough memory'),
     (['--random', '10', '--max-path-poses', '1'], '--max-path-poses'),
+    (['--random', '10', '--bound', '0'], '--bound must be'),
+    (['--random', '10', '--bound', '1', '--end', 'open'], 'closed tours with free headings'),
 ])
 def test_plan_bad_input_exits_2_without_traceback(args, message):
     """wism-plan reports bad files and arguments with exit code 2, never a traceback."""
@@ -390,3 +392,16 @@ def test_progress_on_a_terminal_redraws_one_line():
     # Redrawn in place: several carriage returns on one line that ends once.
     assert text.count('\r') >= 3
     assert text.count('planning [') == text.count('\r')
+
+
+def test_plan_bound_says_how_far_from_optimal_the_tour_can_be(tmp_path, capsys):
+    out_json = tmp_path / 'tour.json'
+    assert plan_main(['--random', '12', '--seed', '1', '--time-limit', '0.5', '--bound', '1',
+                      '--json', str(out_json)]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    record = json.loads(out_json.read_text())
+    bound = record['dtsp_lower_bound']
+    # The printed figures are the tour's length, the bound and their ratio.
+    assert line.startswith(f'length {record["cost"]:.4f} m, proven >= {bound["value"]:.4f} m')
+    assert 0.0 < bound['value'] <= record['cost']
+    assert f'at most {100 * (record["cost"] / bound["value"] - 1.0):.2f} % above optimal' in line

@@ -358,6 +358,10 @@ def plan_parser() -> argparse.ArgumentParser:
                         help="each target's heading from the targets file's heading column "
                              'may be off by this much (default 0: fixed; pi or more: free)')
     _planner_options(parser)
+    parser.add_argument('--bound', type=float, metavar='SECONDS', default=None,
+                        help='after planning, spend SECONDS on a proven lower bound for every '
+                        'closed tour through the targets (free headings, no poses) and print '
+                        'how far from optimal the tour can be')
     parser.add_argument('--step', type=float, default=None,
                         help='spacing of the sampled path in metres (default 0.1 turning '
                              'radius)')
@@ -376,6 +380,7 @@ def plan_parser() -> argparse.ArgumentParser:
 
 def plan_main(argv=None) -> int:
     """Entry point of ``wism-plan``; returns the exit code (2 on bad input)."""
+    from .bound import dtsp_lower_bound
     from .progress import ProgressBar
     from .solver import check_plan_options, plan_tour, PlanParameters, warm_up
     from .surrogate import ModelFileError
@@ -410,6 +415,13 @@ def plan_main(argv=None) -> int:
                 raise ValueError(f'--max-path-poses must be at least 2; got '
                                  f'{args.max_path_poses}')
             step = args.step if args.step is not None else 0.1 * args.turning_radius
+            if args.bound is not None:
+                if not (args.bound > 0 and math.isfinite(args.bound)):
+                    raise ValueError(f'--bound must be a positive number of seconds; got '
+                                     f'{args.bound}')
+                if start is not None or end != 'closed' or intervals is not None:
+                    raise ValueError('--bound bounds closed tours with free headings only '
+                                     '(no --start, --end or target headings)')
             # Kernels compile (first run) or load from numba's cache outside the budget.
             warm_up(args.method, args.model)
             interrupt.planning = True
@@ -419,6 +431,11 @@ def plan_main(argv=None) -> int:
                              method=args.method,
                              seed=args.seed, on_progress=on_progress,
                              should_stop=interrupt.should_stop, **options)
+            bound = None
+            if args.bound is not None and not interrupt.requested:
+                bound = dtsp_lower_bound(points, time_limit=args.bound,
+                                         turning_radius=args.turning_radius,
+                                         should_stop=interrupt.should_stop)
     except (TargetFileError, ModelFileError, ValueError, MemoryError,
             KeyboardInterrupt) as error:
         bar.enabled = bar.enabled and state['last'] is not None
@@ -439,7 +456,13 @@ def plan_main(argv=None) -> int:
               f'{path_step:.4g} m', file=sys.stderr)
     try:
         if args.json:
-            _write_json(args.json, tour.to_dict(step=path_step))
+            record = tour.to_dict(step=path_step)
+            if bound is not None:
+                record['dtsp_lower_bound'] = {
+                    'value': bound.value, 'method': bound.method, 'levels': bound.levels,
+                    'nodes': bound.nodes, 'stop_reason': bound.stop_reason,
+                    'elapsed': bound.elapsed, 'gap': bound.gap(tour.cost)}
+            _write_json(args.json, record)
         if args.csv_path:
             poses = tour.sample(path_step)
             columns = 'x,y,yaw,z' if poses.shape[1] > 3 else 'x,y,yaw'
@@ -471,6 +494,11 @@ def plan_main(argv=None) -> int:
         for warning in tour.warnings:
             print(f'warning: {warning}', file=sys.stderr)
         print(tour.summary())
+        if bound is not None:
+            print(f'length {tour.cost:.4f} m, proven >= {bound.value:.4f} m, at most '
+                  f'{100 * bound.gap(tour.cost):.2f} % above optimal ({bound.method}, '
+                  f'{bound.levels} levels, {bound.nodes} heading intervals, '
+                  f'{bound.elapsed:.1f} s, {bound.stop_reason})')
     if interrupt.requested:
         print('wism-plan: interrupted: the best tour so far', file=sys.stderr)
         return interrupt.exit_code
