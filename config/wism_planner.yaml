@@ -16,6 +16,7 @@
     use_target_headings: false # PoseArray orientations are the targets' headings
     heading_tolerance: 0.0     # rad, allowed deviation from them (pi or more: free)
     warm_start: true           # plan a set sharing targets with the last tour from that tour
+    bound_time: 0.0            # s proving a lower bound on every tour after a plan; 0: off
     population_size: 100       # EA population size N (paper)
     tournament_size: 3         # EA tournament size t (paper), <= population_size
     mutation_probability: 0.8  # EA mutation probability p_m (paper)

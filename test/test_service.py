@@ -408,3 +408,24 @@ def test_a_method_change_loads_in_the_background_and_switches_once_ready(service
             time.perf_counter() < deadline:
         time.sleep(0.005)
     assert planned_with(2) == 'wism-ea'
+
+
+def test_bound_time_adds_a_proven_bound_after_the_plan(service):
+    """bound_time: a second status holds a lower bound no longer than the planned tour."""
+    svc, recorder = service({'time_limit': 0.5, 'bound_time': 1.0})
+    points = random_instance(15, 1.0, seed=3)
+    svc.submit(points, 'map')
+    assert recorder.done.wait(30.0)
+    wait_idle(svc)
+    planned, bounded = recorder.statuses
+    assert (planned.message, bounded.message) == ('planned', 'bounded')
+    cost = recorder.results[0][2].cost
+    value = float(bounded.values['dtsp_lower_bound'])
+    assert 0.0 < value <= cost
+    assert float(bounded.values['optimality_gap']) == pytest.approx(cost / value - 1.0,
+                                                                    rel=1e-6)
+    # Vehicle plans are not bounded: one status only.
+    svc.set_parameters({'end': 'open'})
+    svc.submit(points, 'map')
+    wait_idle(svc)
+    assert [s.message for s in recorder.statuses[2:]] == ['planned']

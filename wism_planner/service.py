@@ -35,6 +35,7 @@ import traceback
 import numpy as np
 
 from . import etsp
+from .bound import dtsp_lower_bound
 from .problem import tolerance_intervals
 from .replan import match_targets, seedable
 from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, is_warm, METHODS, plan_tour,
@@ -112,6 +113,10 @@ PARAMETERS = {
                                        '(pi or more: free)', Interval(float, 0.0, 4.0)),
     'warm_start': ParameterSpec(True, 'Plan a set that shares targets with the last planned '
                                 'tour (same frame) from that tour', Flag()),
+    'bound_time': ParameterSpec(0.0, 'After each closed tour with free headings, seconds '
+                                'spent proving a lower bound on every tour through the set '
+                                '(a second status gives it); 0: off',
+                                Interval(float, 0.0, 3600.0)),
     **_planner_parameters(),
 }
 #: The poses a plan may need, by name: what ``set_pose`` takes and the topics that give them.
@@ -243,6 +248,8 @@ class PlanningService:
         self._loading = set()
         self._warm_method = None
         self._cancel = threading.Event()
+        # Whether the lower bound of the last plan (bound_time) is being proven.
+        self._bounding = False
         self._stopping = False
         self._ready = threading.Event()
         self._ready_at = -math.inf
@@ -265,7 +272,7 @@ class PlanningService:
     def busy(self) -> bool:
         """Return True while a plan runs or waits."""
         with self._lock:
-            return self._current is not None or self._pending is not None
+            return self._current is not None or self._pending is not None or self._bounding
 
     @property
     def parameters(self) -> dict:
@@ -412,10 +419,10 @@ class PlanningService:
         """
         with self._lock:
             had = self._current is not None or self._pending is not None or \
-                self._waiting is not None
+                self._waiting is not None or self._bounding
             dropped = self._pending or self._waiting
             self._pending = self._waiting = None
-            if self._current is not None:
+            if self._current is not None or self._bounding:
                 self._cancel.set()
         if dropped is not None:
             self._status('warn', 'cancelled before planning', targets=len(dropped.points),
@@ -483,6 +490,7 @@ class PlanningService:
             finally:
                 with self._lock:
                     self._current = None
+                    self._bounding = False
 
     def _plan(self, request):
         p = request.parameters
@@ -566,6 +574,9 @@ class PlanningService:
             preempted = self._pending is not None
             if not cancelled:
                 self._current = None
+                # Still busy, without a gap, while the bound is proven.
+                self._bounding = p['bound_time'] > 0.0 and tour.start is None and \
+                    tour.end == 'closed' and tour.heading_intervals is None
         elapsed = time.perf_counter() - request.received
         values = {'targets': n, 'frame_id': request.frame_id, 'method': p['method'],
                   'elapsed': f'{elapsed:.3f}', 'start': tour.start, 'end': tour.end,
@@ -594,6 +605,35 @@ class PlanningService:
                   f'{tour.generations} generations, {tour.evaluations} evaluations, '
                   f'{time.perf_counter() - request.received:.2f} s, stopped on '
                   f'{tour.stop_reason}')
+        if self._bounding:
+            self._bound(tour, p['bound_time'], values)
+        elif p['bound_time'] > 0.0:
+            self._log('info', 'bound_time: the lower bound covers closed tours with free '
+                      'headings only; this plan has poses or target headings')
+
+    def _bound(self, tour, seconds, values):
+        """Prove a lower bound on every tour through the set; a newer set preempts it."""
+        try:
+            bound = dtsp_lower_bound(tour.points, time_limit=seconds,
+                                     turning_radius=tour.turning_radius,
+                                     should_stop=lambda: self._cancel.is_set() or
+                                     self._pending is not None)
+        except ImportError as error:
+            self._log('error', f'bound_time: {error}')
+            self._status('warn', f'no lower bound: {error}', **values)
+            return
+        finally:
+            with self._lock:
+                self._bounding = False
+        if bound.stop_reason == 'cancelled':
+            self._log('info', 'the lower bound was cut short (cancel, or a newer target set)')
+            return
+        gap = bound.gap(tour.cost)
+        self._log('info', f'proven: every tour through the {len(tour.points)} targets is at '
+                  f'least {bound.value:.3f} m; this one at most {100 * gap:.2f} % above '
+                  f'optimal ({bound.levels} levels, {bound.elapsed:.1f} s)')
+        self._status('ok', 'bounded', **values, cost=tour.cost, dtsp_lower_bound=bound.value,
+                     optimality_gap=gap)
 
     def _path(self, tour, p):
         """Sample the tour every path_resolution m, coarser if max_path_poses needs it."""
