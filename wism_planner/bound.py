@@ -428,7 +428,8 @@ def dtsp_lower_bound(points, *, time_limit: float, turning_radius: float = 1.0, 
         pairs = [(a, b) for u, w in zip(level.tails[support].tolist(),
                                         level.heads[support].tolist())
                  for a in children[u] for b in children[w]]
-        carried = tuple(np.array(column, dtype=np.int64) for column in zip(*pairs))
+        carried = tuple(np.array(column, dtype=np.int64) for column in zip(*pairs)) \
+            if pairs else None
         intervals = refined
         previous = np.array(previous, dtype=np.int64)
     if deadline.cancelled():
