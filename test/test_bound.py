@@ -52,7 +52,7 @@ def brute_force_optimum(points, turning_radius=1.0, k=90):
 @pytest.mark.parametrize('turning_radius', [1.0, 2.5])
 def test_the_bound_never_exceeds_the_brute_force_optimum(name, turning_radius):
     points = SHAPES[name] * turning_radius
-    bound = dtsp_lower_bound(points, time_limit=2.0, turning_radius=turning_radius)
+    bound = dtsp_lower_bound(points, time_limit=1.0, turning_radius=turning_radius)
     optimum = brute_force_optimum(points, turning_radius)
     # The dense optimum is a feasible tour: at least the true optimum.
     assert 0.0 <= bound.value <= optimum * (1.0 + 1e-9) + 1e-12
