@@ -691,3 +691,21 @@ def test_a_replan_starts_from_the_last_tour(ros):
     assert probe.spin_until(lambda: len(probe.inbox['status']) >= 2, 5.0)
     values = {v.key: v.value for v in probe.inbox['status'][-1][1].values}
     assert values['initial'] == 'warm: the last tour'
+
+
+def test_bound_time_publishes_the_proven_bound_after_the_path(ros):
+    """bound_time > 0: a second, OK status holds a bound no longer than the path's cost."""
+    planner, probe = ros(time_limit=0.3, bound_time=1.0, seed=1)
+    probe.wait_ready()
+    points = random_instance(12, 1.0, seed=5)
+    probe.publish(points)
+    _, path, waypoints = probe.next_path(1)
+    assert probe.spin_until(lambda: len(probe.inbox['status']) >= 2, 10.0)
+    planned, bounded = (msg for _, msg in probe.inbox['status'][:2])
+    assert (planned.message, bounded.message) == ('planned', 'bounded')
+    assert bounded.level == DiagnosticStatus.OK
+    values = {kv.key: kv.value for kv in bounded.values}
+    cost = closed_dubins_length(waypoints, planner.get_parameter('turning_radius').value)
+    assert 0.0 < float(values['dtsp_lower_bound']) <= cost * (1.0 + 1e-9)
+    assert float(values['optimality_gap']) == pytest.approx(
+        cost / float(values['dtsp_lower_bound']) - 1.0, rel=1e-6)
