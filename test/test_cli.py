@@ -397,6 +397,7 @@ def test_progress_on_a_terminal_redraws_one_line():
 def test_plan_bound_says_how_far_from_optimal_the_tour_can_be(tmp_path, capsys):
     out_json = tmp_path / 'tour.json'
     assert plan_main(['--random', '12', '--seed', '1', '--time-limit', '0.5', '--bound', '1',
+                      '--plot', str(tmp_path / 'tour.png'),
                       '--json', str(out_json)]) == 0
     line = capsys.readouterr().out.strip().splitlines()[-1]
     record = json.loads(out_json.read_text())

@@ -431,9 +431,9 @@ def plan_main(argv=None) -> int:
                              method=args.method,
                              seed=args.seed, on_progress=on_progress,
                              should_stop=interrupt.should_stop, **options)
-            bound = None
+            proven = None
             if args.bound is not None and not interrupt.requested:
-                bound = dtsp_lower_bound(points, time_limit=args.bound,
+                proven = dtsp_lower_bound(points, time_limit=args.bound,
                                          turning_radius=args.turning_radius,
                                          should_stop=interrupt.should_stop)
     except (TargetFileError, ModelFileError, ValueError, MemoryError,
@@ -457,11 +457,11 @@ def plan_main(argv=None) -> int:
     try:
         if args.json:
             record = tour.to_dict(step=path_step)
-            if bound is not None:
+            if proven is not None:
                 record['dtsp_lower_bound'] = {
-                    'value': bound.value, 'method': bound.method, 'levels': bound.levels,
-                    'nodes': bound.nodes, 'stop_reason': bound.stop_reason,
-                    'elapsed': bound.elapsed, 'gap': bound.gap(tour.cost)}
+                    'value': proven.value, 'method': proven.method, 'levels': proven.levels,
+                    'nodes': proven.nodes, 'stop_reason': proven.stop_reason,
+                    'elapsed': proven.elapsed, 'gap': proven.gap(tour.cost)}
             _write_json(args.json, record)
         if args.csv_path:
             poses = tour.sample(path_step)
@@ -494,11 +494,11 @@ def plan_main(argv=None) -> int:
         for warning in tour.warnings:
             print(f'warning: {warning}', file=sys.stderr)
         print(tour.summary())
-        if bound is not None:
-            print(f'length {tour.cost:.4f} m, proven >= {bound.value:.4f} m, at most '
-                  f'{100 * bound.gap(tour.cost):.2f} % above optimal ({bound.method}, '
-                  f'{bound.levels} levels, {bound.nodes} heading intervals, '
-                  f'{bound.elapsed:.1f} s, {bound.stop_reason})')
+        if proven is not None:
+            print(f'length {tour.cost:.4f} m, proven >= {proven.value:.4f} m, at most '
+                  f'{100 * proven.gap(tour.cost):.2f} % above optimal ({proven.method}, '
+                  f'{proven.levels} levels, {proven.nodes} heading intervals, '
+                  f'{proven.elapsed:.1f} s, {proven.stop_reason})')
     if interrupt.requested:
         print('wism-plan: interrupted: the best tour so far', file=sys.stderr)
         return interrupt.exit_code
