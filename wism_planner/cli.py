@@ -434,8 +434,8 @@ def plan_main(argv=None) -> int:
             proven = None
             if args.bound is not None and not interrupt.requested:
                 proven = dtsp_lower_bound(points, time_limit=args.bound,
-                                         turning_radius=args.turning_radius,
-                                         should_stop=interrupt.should_stop)
+                                          turning_radius=args.turning_radius,
+                                          should_stop=interrupt.should_stop)
     except (TargetFileError, ModelFileError, ValueError, MemoryError,
             KeyboardInterrupt) as error:
         bar.enabled = bar.enabled and state['last'] is not None
