@@ -25,7 +25,7 @@ from support import leg_lengths
 from wism_planner.budget import Deadline
 from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
-from wism_planner.etsp import etsp_sequence
+from wism_planner.etsp import etsp_sequence, euclidean_tour
 from wism_planner.exact_search import BackgroundSearch, improve_tour, search_round
 from wism_planner.instances import random_instance
 
@@ -146,7 +146,8 @@ def test_kicks_only_ever_keep_shorter_tours():
 
 def test_the_deadline_and_cancel_end_it():
     points = random_instance(2000, 1.0, seed=6)
-    sequence, headings = etsp_sequence(points), np.zeros(2000)
+    # Our own Euclidean tour: LKH without a deadline takes 45 s at this size.
+    sequence, headings = euclidean_tour(points), np.zeros(2000)
     improve_tour(points[:20], np.arange(20), np.zeros(20), deadline=Deadline(0.05))
     for deadline in (Deadline(0.2), Deadline(None, lambda: True)):
         t0 = time.perf_counter()
