@@ -558,9 +558,9 @@ class Run:
 
         The order: LKH on the path's ATSP with each target at its heading of the best
         path (the first round: every leg along its chord, moved into the intervals); the
-        headings: IRIS over that order's path.  Each step is a true path no longer than
-        the last (the ATSP's tour at the old headings, then IRIS from them), so the best
-        path only shortens.  Only a first round that LKH could not finish is a cut.
+        headings: IRIS over that order's path.  Each step offers a true path (the ATSP's
+        tour at the old headings, then IRIS from them), and the best path only shortens.
+        Only a first round that LKH could not finish is a cut.
         """
         deadline = self.deadline.until(end)
         self.report('search')
