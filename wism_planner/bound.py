@@ -52,6 +52,7 @@ import numpy as np
 from .budget import Deadline, StopReason
 from .dubins import check_turning_radius, TWO_PI
 from .ea import check_seed
+from .etsp import euclidean_tour
 from .intervals import dip_kernel
 from .validation import check_points, check_positive_number
 
@@ -282,15 +283,8 @@ class _Level:
 
 
 def _first_arcs(points, level):
-    """Return arcs that hold a tour: every interval pair along a nearest-neighbour cycle."""
-    n = len(points)
-    order = [0]
-    left = np.ones(n, dtype=np.bool_)
-    left[0] = False
-    for _ in range(n - 1):
-        distance = np.hypot(*(points[left] - points[order[-1]]).T)
-        order.append(int(np.flatnonzero(left)[np.argmin(distance)]))
-        left[order[-1]] = False
+    """Return arcs that hold a tour: every interval pair along our Euclidean tour."""
+    order = euclidean_tour(points).tolist()
     tails, heads = [], []
     for a, b in zip(order, order[1:] + order[:1]):
         u, w = np.meshgrid(np.arange(level.first[a], level.first[a + 1]),
@@ -308,6 +302,7 @@ def _warm_up():
         costs = _arc_costs(np.zeros(2), np.ones(2), np.zeros(2), np.ones(2), owner,
                            np.full(2, -1, dtype=np.int64), np.zeros((0, 0)))
         _min_cut(np.zeros_like(costs))
+        euclidean_tour(np.ascontiguousarray(np.random.default_rng(0).uniform(0.0, 1.0, (5, 2))))
         _WARM = True
 
 
