@@ -37,6 +37,7 @@ from .dtp import IrisParameters, solve_dtp
 from .etsp import etsp_sequence
 from .instances import random_instance, read_targets, TargetFileError
 from .problem import Problem, tolerance_intervals
+from .validation import check_positive_number
 
 
 def _targets_arguments(parser, seed_help):
@@ -416,10 +417,8 @@ def plan_main(argv=None) -> int:
                                  f'{args.max_path_poses}')
             step = args.step if args.step is not None else 0.1 * args.turning_radius
             if args.bound is not None:
-                if not (args.bound > 0 and math.isfinite(args.bound)):
-                    raise ValueError(f'--bound must be a positive number of seconds; got '
-                                     f'{args.bound}')
-                if start is not None or end != 'closed' or intervals is not None:
+                check_positive_number(args.bound, '--bound')
+                if not Problem(points, args.turning_radius, start, end, intervals).plain:
                     raise ValueError('--bound bounds closed tours with free headings only '
                                      '(no --start, --end or target headings)')
             # Kernels compile (first run) or load from numba's cache outside the budget.

@@ -575,8 +575,7 @@ class PlanningService:
             if not cancelled:
                 self._current = None
                 # Still busy, without a gap, while the bound is proven.
-                self._bounding = p['bound_time'] > 0.0 and tour.start is None and \
-                    tour.end == 'closed' and tour.heading_intervals is None
+                self._bounding = p['bound_time'] > 0.0 and tour.problem().plain
         elapsed = time.perf_counter() - request.received
         values = {'targets': n, 'frame_id': request.frame_id, 'method': p['method'],
                   'elapsed': f'{elapsed:.3f}', 'start': tour.start, 'end': tour.end,
