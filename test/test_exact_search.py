@@ -26,7 +26,7 @@ from wism_planner.budget import Deadline
 from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence, euclidean_tour
-from wism_planner.exact_search import BackgroundSearch, improve_tour, search_round
+from wism_planner.exact_search import BackgroundSearch, candidate_lists, improve_tour, search_round
 from wism_planner.instances import random_instance
 
 
@@ -207,3 +207,27 @@ def test_close_stops_the_background_search_early_and_reraises_its_error():
                               time.perf_counter() + 30.0)
     with pytest.raises(ValueError, match='sequence'):
         broken.close()
+
+
+@pytest.mark.parametrize('n', [2, 11, 60, 400])
+def test_candidates_are_the_nearest_and_more_where_targets_are_dense(n):
+    base = np.random.default_rng(n).uniform(-1.0, 1.0, (n, 2))
+    counts = []
+    for scale in (100.0, 10.0, 3.0, 1.0, 0.1):
+        pts = np.ascontiguousarray(base * scale)
+        lists = candidate_lists(pts)
+        k = lists.shape[1]
+        counts.append(k)
+        assert min(10, n - 1) <= k <= 24
+        # Brute force: every row holds k nearest others (ties aside), nearest first.
+        distances = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+        np.fill_diagonal(distances, np.inf)
+        kth = np.sort(distances, axis=1)[:, k - 1]
+        rows = np.arange(n)[:, None]
+        assert np.all(lists != rows)
+        assert np.all(distances[rows, lists] <= kth[:, None] + 1e-12)
+        assert np.all(np.diff(distances[rows, lists], axis=1) >= -1e-12)
+    # The same set ever denser (in turning radii) never gets fewer candidates.
+    assert counts == sorted(counts)
+    if n >= 60:
+        assert counts[0] == 10 and counts[-1] == 24

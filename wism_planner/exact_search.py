@@ -43,8 +43,15 @@ from .dubins import _mod2pi, _sincos, chord_frame, chord_length, dubins_length_k
 from .etsp import (_dist, _move_segment, insertion_successor, neighbour_lists, next_active,
                    reverse_stretch, start_at_zero)
 
-# Nearest neighbours per target tried as new adjacencies.
-_NEIGHBOURS = 10
+# Nearest neighbours per target tried as new adjacencies: about as many as lie within
+# _NEIGHBOUR_RADIUS turning radii, between the two bounds.  Where targets are dense the
+# tour's next target is seldom among the nearest (it must lie ahead of the turn): n = 100,
+# 1 s, 6 instances x 5 seeds, mean C_r d = 1 / 10: 0.492 / 0.367 with 10 neighbours,
+# 0.488 / 0.358 with 16, 0.488 / 0.351 with 24, 0.490 / 0.355 with 32; d = 10 at 10 s
+# (3 x 5): 0.349 with 10, 0.338 with 24.
+_MIN_NEIGHBOURS = 10
+_MAX_NEIGHBOURS = 24
+_NEIGHBOUR_RADIUS = 2.0
 # Headings sampled per circle for a relocated target, and for a heading move before its
 # step-halving refinement, which stops at _SEARCH_STEP rad while the search runs and at
 # _FINE_STEP in the final descent.  Most heading moves of the search are undone by the
@@ -513,7 +520,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         return SearchResult(tour, head[tour], _tour_cost(pts, tour, head) * r, 0, 0, True)
     pos = np.empty(n, dtype=np.int64)
     pos[tour] = np.arange(n)
-    neighbours = neighbour_lists(pts, _NEIGHBOURS)
+    neighbours = candidate_lists(pts)
     active = np.ones(n, dtype=np.bool_)
     cursor = np.zeros(1, dtype=np.int64)
     scratch = np.empty(n, dtype=np.int64)
@@ -573,6 +580,23 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         tour, head, cost = start_tour, start_head, start_cost
     tour = start_at_zero(tour)
     return SearchResult(tour, head[tour], cost * r, kicks, kept, converged)
+
+
+def candidate_lists(pts) -> np.ndarray:
+    """
+    Return each target's nearest others (unit turning radius), as many as the density asks.
+
+    The count estimates the targets within _NEIGHBOUR_RADIUS from the median distance
+    to the _MIN_NEIGHBOURS-th nearest: k targets within a distance delta suggest
+    k (radius / delta)^2 within the radius.
+    """
+    neighbours = neighbour_lists(pts, _MAX_NEIGHBOURS)
+    if neighbours.shape[1] <= _MIN_NEIGHBOURS:
+        return neighbours
+    delta = float(np.median(np.hypot(*(pts[neighbours[:, _MIN_NEIGHBOURS - 1]] - pts).T)))
+    wanted = _MIN_NEIGHBOURS * (_NEIGHBOUR_RADIUS / max(delta, 1e-12)) ** 2
+    count = int(np.clip(round(wanted), _MIN_NEIGHBOURS, _MAX_NEIGHBOURS))
+    return np.ascontiguousarray(neighbours[:, :count])
 
 
 def next_round(deadline: Deadline, round_seconds: float) -> Deadline:
