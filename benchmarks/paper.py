@@ -22,7 +22,9 @@ baseline is the Euclidean TSP sequence (LKH) with IRIS headings (k_max 1024).  E
 deterministic methods (baseline, aa, sa) run once per instance.  Independent runs go
 to ``--workers`` processes, or with ``--ray ADDRESS`` to a Ray cluster, one CPU per run
 (``pip install -e '.[ray]'`` on every node).  Writes ``runs.csv`` (one row per run),
-``summary.csv``, ``provenance.json`` (the command, commit and machine, for
+``summary.csv`` (per setup: mean, best, quartiles and worst C_r, and the seed spread:
+worst / best - 1 among one instance's runs, mean and max over instances),
+``provenance.json`` (the command, commit and machine, for
 ``benchmarks/results.py``) and, per setup, ``cr_n{n}_d{d}.png`` (C_r against time,
 quartile boxes) and ``tour_n{n}_d{d}_{method}.png`` (example tours); prints the summary
 and the fitness evaluation rates of WiSM-EA, WIRIS-EA and IRIS-EA at n = 100.
@@ -109,6 +111,20 @@ def write_provenance(path):
         json.dump(record, stream, indent=1)
 
 
+def seed_spread(rows):
+    """
+    Return (mean, max) over instances of worst / best - 1 among one instance's runs.
+
+    The runs differ in their seed only: the spread says how much a plan depends on it
+    (0 for a single run).
+    """
+    costs = {}
+    for row in rows:
+        costs.setdefault(row['instance'], []).append(row['cost'])
+    spreads = np.array([max(c) / min(c) - 1.0 for c in costs.values()])
+    return spreads.mean(), spreads.max()
+
+
 def summarise(rows):
     groups = {}
     for row in rows:
@@ -119,10 +135,12 @@ def summarise(rows):
         c_r = np.array([r['c_r'] for r in groups[key]])
         times = np.array([r['time'] for r in groups[key]])
         q1, median, q3 = np.quantile(c_r, [0.25, 0.5, 0.75])
+        mean_spread, max_spread = seed_spread(groups[key])
         summary.append({'n': key[0], 'density': key[1], 'method': key[2],
                         'time_limit': key[3], 'runs': len(c_r), 'mean_c_r': c_r.mean(),
                         'q1': q1, 'median': median, 'q3': q3, 'mean_time': times.mean(),
-                        'max_time': times.max()})
+                        'max_time': times.max(), 'best_c_r': c_r.min(), 'worst_c_r': c_r.max(),
+                        'mean_seed_spread': mean_spread, 'max_seed_spread': max_spread})
     return summary
 
 
@@ -273,12 +291,16 @@ def main():
         writer = csv.DictWriter(stream, list(summary[0]))
         writer.writeheader()
         writer.writerows(summary)
+    # Spread: worst / best - 1 of one instance's runs (seeds), mean and max over instances.
     print(f'\n{"n":>4} {"d":>5} {"method":>10} {"limit":>6} {"runs":>4} | {"mean C_r":>8} '
-          f'{"q1":>6} {"median":>6} {"q3":>6} | {"mean t":>7} {"max t":>7}')
+          f'{"best":>6} {"q1":>6} {"median":>6} {"q3":>6} {"worst":>6} | {"spread":>6} '
+          f'{"max":>6} | {"mean t":>7} {"max t":>7}')
     for s in summary:
         print(f'{s["n"]:4d} {s["density"]:5g} {s["method"]:>10} {s["time_limit"]:6g} '
-              f'{s["runs"]:4d} | {s["mean_c_r"]:8.3f} {s["q1"]:6.3f} {s["median"]:6.3f} '
-              f'{s["q3"]:6.3f} | {s["mean_time"]:7.2f} {s["max_time"]:7.2f}')
+              f'{s["runs"]:4d} | {s["mean_c_r"]:8.3f} {s["best_c_r"]:6.3f} {s["q1"]:6.3f} '
+              f'{s["median"]:6.3f} {s["q3"]:6.3f} {s["worst_c_r"]:6.3f} | '
+              f'{s["mean_seed_spread"]:6.1%} {s["max_seed_spread"]:6.1%} | '
+              f'{s["mean_time"]:7.2f} {s["max_time"]:7.2f}')
     figures(rows, out)
     example_tours(rows, out)
     print(f'\nwrote {out}/runs.csv, summary.csv and figures ({time.perf_counter() - t0:.0f} s)')
