@@ -168,18 +168,22 @@ def _min_cut(weights):
 
 
 class _Level:
-    """The LP of one refinement level: nodes, arc costs, the columns in the LP, its cuts."""
+    """
+    The LP of one refinement level: nodes, arc costs, the columns in the LP, its cuts.
 
-    def __init__(self, highspy, points, intervals, cuts, costs):
+    ``previous`` and ``old_costs``: each node's row in the last level's arc costs (-1
+    for a new interval) and those costs, which unchanged pairs of nodes keep.
+    """
+
+    def __init__(self, highspy, points, intervals, cuts, previous, old_costs):
         self.highspy = highspy
         self.n = len(intervals)
-        self.owner = np.array([i for i, rows in enumerate(intervals) for _ in rows],
-                              dtype=np.int64)
+        self.owner = np.repeat(np.arange(self.n), [len(rows) for rows in intervals])
         self.first = np.concatenate([[0], np.cumsum([len(rows) for rows in intervals])])
         self.lows = np.array([low for rows in intervals for low, _ in rows])
         self.widths = np.array([width for rows in intervals for _, width in rows])
-        self.points = points
-        self.costs = costs
+        self.costs = _arc_costs(points[self.owner, 0], points[self.owner, 1], self.lows,
+                                self.widths, self.owner, previous, old_costs)
         self.count = len(self.owner)
         self.cuts = []
         self.tails = np.zeros(0, dtype=np.int64)
@@ -354,12 +358,8 @@ def dtsp_lower_bound(points, *, time_limit: float, turning_radius: float = 1.0, 
     finest = TWO_PI
     stop = StopReason.TIME_LIMIT
     while not deadline.expired():
-        owner = np.repeat(np.arange(n), [len(rows) for rows in intervals])
-        lows = np.array([low for rows in intervals for low, _ in rows])
-        widths = np.array([w for rows in intervals for _, w in rows])
-        costs = _arc_costs(unit[owner, 0].copy(), unit[owner, 1].copy(), lows, widths, owner,
-                           previous, costs)
-        level = _Level(highspy, unit, intervals, cuts, costs)
+        level = _Level(highspy, unit, intervals, cuts, previous, costs)
+        costs = level.costs
         level.add_arcs(*_first_arcs(unit, level))
         if carried is not None:
             level.add_arcs(*carried)
