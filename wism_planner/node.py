@@ -25,6 +25,7 @@ service that :data:`~wism_planner.interface.ENDPOINTS` declares, converts messag
 import importlib
 import math
 import signal
+import time
 
 
 from msg_adapters import (odometry_to_pose, path_to_cdr, plan_status, polygon_to_points,
@@ -35,6 +36,7 @@ import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -56,6 +58,8 @@ TARGETS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 _QOS = {'input': TARGETS_QOS, 'latched': LATCHED, 'stream': 10}
+# Seconds a shutdown waits, at most, for subscribers to acknowledge the last messages.
+_FLUSH_TIMEOUT = 1.0
 
 
 def interface_type(name: str) -> type:
@@ -220,8 +224,14 @@ class WismPlannerNode(Node):
             logger.info(message)
 
     def shutdown(self) -> None:
-        """Cancel the running plan and join the planning thread."""
+        """Cancel the running plan, join the planning thread and flush the last messages."""
         self._service.shutdown()
+        # The cancelled plan's status is published just above; destroying the writer before
+        # its subscribers acknowledged it can drop it.  A dead subscriber costs at most this.
+        deadline = time.monotonic() + _FLUSH_TIMEOUT
+        for publisher in self._outputs.values():
+            remaining = max(0.0, deadline - time.monotonic())
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
 
 
 # Seconds between the spin's checks for a signal.
