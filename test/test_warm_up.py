@@ -12,26 +12,43 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""After warm_up, no request of any shape compiles a kernel: numba's own record says so."""
+"""
+After warm_up, no request of any shape compiles a kernel: numba's own record says so.
+
+Both ways of warming up: by planning every branch, and from the warm-up record that a
+warm-up writes when numba's cache held every kernel.
+"""
 
 import json
 import os
+import pickle
 import subprocess
 import sys
 
 import pytest
 
+from wism_planner import dubins_length, kernel_cache
 from wism_planner.solver import METHODS
 
 # Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
-# whose compiled signatures changed in between (numba's dispatchers keep the record).
+# whose compiled signatures changed in between (numba's dispatchers keep the record),
+# whether the warm-up compiled any kernel and whether it loaded the warm-up record.
 _BATTERY = r"""
-import importlib, json, pkgutil, sys
+import importlib, json, logging, pkgutil, sys
 import numba, numpy as np
 import wism_planner
 from wism_planner import plan_tour
 from wism_planner.problem import tolerance_intervals
 from wism_planner.solver import warm_up
+
+class Messages(logging.Handler):
+    seen = []
+    def emit(self, record):
+        self.seen.append(record.getMessage())
+
+logger = logging.getLogger('wism_planner')
+logger.setLevel(logging.DEBUG)
+logger.addHandler(Messages())
 
 def signatures():
     out = {}
@@ -44,6 +61,10 @@ def signatures():
 
 method = sys.argv[1]
 warm_up(method)
+compiled = any(sum(value.stats.cache_misses.values())
+               for module in list(sys.modules.values()) for value in vars(module).values()
+               if isinstance(value, numba.core.registry.CPUDispatcher))
+recorded = any('from the warm-up record' in message for message in Messages.seen)
 before = signatures()
 rng = np.random.default_rng(11)
 for n in (1, 2, 3, 5, 8, 9, 40):
@@ -59,13 +80,54 @@ for n in (1, 2, 3, 5, 8, 9, 40):
     if method == 'awism-ea' and n > 1:
         plan_tour(points[1:], time_limit=0.05, initial=tour)
 after = signatures()
-print(json.dumps({k: [before.get(k), v] for k, v in after.items() if before.get(k) != v}))
+print(json.dumps({'changed': {k: [before.get(k), v] for k, v in after.items()
+                              if before.get(k) != v},
+                  'compiled': compiled, 'recorded': recorded}))
 """
 
 
 @pytest.mark.parametrize('method', METHODS)
-def test_no_request_compiles_after_the_warm_up(method):
-    result = subprocess.run([sys.executable, '-c', _BATTERY, method], capture_output=True,
-                            text=True, timeout=600, env=dict(os.environ))
-    assert result.returncode == 0, result.stderr
-    assert json.loads(result.stdout.strip().splitlines()[-1]) == {}
+def test_no_request_compiles_after_the_warm_up(method, tmp_path):
+    """
+    Fresh processes on a private record directory: warmed up by planning, then by the record.
+
+    A warm-up that compiled nothing writes the record; the next process must load it.
+    """
+    env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(tmp_path))
+    runs = []
+    while not runs or not runs[-1]['recorded']:
+        # A cold numba cache: the first run compiles, the second writes, the third loads.
+        assert len(runs) < 3, runs
+        result = subprocess.run([sys.executable, '-c', _BATTERY, method], capture_output=True,
+                                text=True, timeout=600, env=env)
+        assert result.returncode == 0, result.stderr
+        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
+        assert runs[-1]['changed'] == {}, runs
+        if len(runs) > 1 and not runs[-2]['compiled']:
+            assert runs[-1]['recorded'], runs
+
+
+@pytest.mark.parametrize('content', [b'', b'not a pickle',
+                                     pickle.dumps({'key': 'other sources', 'signatures': {}}),
+                                     pickle.dumps({'key': None})],
+                         ids=['empty', 'garbage', 'other-key', 'no-signatures'])
+def test_a_broken_or_stale_record_is_not_used(content, tmp_path, monkeypatch):
+    """Whatever the record file holds, load says False (the caller then plans)."""
+    monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(tmp_path))
+    assert kernel_cache.load('awism-ea', False) is False
+    kernel_cache._path('awism-ea', False).write_bytes(content)
+    assert kernel_cache.load('awism-ea', False) is False
+
+
+def test_an_unwritable_record_directory_costs_nothing(tmp_path, monkeypatch):
+    """A record directory that cannot be created costs only the saving; a writable one works."""
+    # A kernel called from Python, so that there is a signature to write down.
+    assert dubins_length((0.0, 0.0, 0.0), (3.0, 0.0, 0.0)) == pytest.approx(3.0)
+    blocker = tmp_path / 'file'
+    blocker.write_text('')
+    monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(blocker / 'records'))
+    kernel_cache.record('awism-ea', False)
+    assert kernel_cache.load('awism-ea', False) is False
+    monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(tmp_path / 'records'))
+    kernel_cache.record('awism-ea', False)
+    assert kernel_cache.load('awism-ea', False) is True

@@ -46,6 +46,7 @@ incumbent's sequence, to the gap or the deadline).  ``time_limit`` is the whole
 budget: the EA stops early enough for the final IRIS to finish within it.
 """
 
+import itertools
 import logging
 import math
 import threading
@@ -53,6 +54,7 @@ import time
 
 import numpy as np
 
+from . import kernel_cache
 from .budget import Deadline
 from .dtp import relative_gap
 from .ea import check_seed
@@ -279,8 +281,9 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
 
     The first call of a numba kernel in a process compiles it (or loads it from the
     cache); plans of every branch a request can take (small sets, the end modes,
-    intervals, duplicates, a replan) do that here.  :func:`plan_tour` calls it before
-    its clock starts when a method is not warm yet.
+    intervals, duplicates, a replan) do that here, or, where an earlier warm-up left a
+    record of their signatures (:mod:`~wism_planner.kernel_cache`), loading those does.
+    :func:`plan_tour` calls it before its clock starts when a method is not warm yet.
     """
     t0 = time.perf_counter()
     options = {} if method in ('aa', 'sa') else {'seed': 0, 'k_max': 8}
@@ -291,17 +294,25 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     with _WARM_LOCK:
         _WARMING.active = True
         try:
+            recorded = kernel_cache.load(method, model is not None)
             tour = None
-            for points, keywords in _warm_requests(method):
+            # With the record's kernels loaded, one plan does what else is done once per
+            # process (imports, the default model).
+            for points, keywords in itertools.islice(_warm_requests(method),
+                                                     1 if recorded else None):
                 planned = plan_tour(points, time_limit=60.0, method=method, **keywords,
                                     **options)
                 tour = planned if tour is None else tour
                 planned.sample(0.5)
-            if method == 'awism-ea':
+            if method == 'awism-ea' and not recorded:
                 # A replan, and the kicks (a capped run above only descends).
                 plan_tour(tour.points[1:], time_limit=60.0, initial=tour, **options)
                 improve_tour(tour.points, tour.sequence, tour.headings, deadline=Deadline(60.0),
                              max_kicks=1)
+            if not recorded and kernel_cache.cache_misses() == 0:
+                # Every kernel came from numba's cache: only those called from Python
+                # have signatures, and the record stays valid while the cache does.
+                kernel_cache.record(method, model is not None)
         finally:
             _WARMING.active = False
         _WARM.add(method)
