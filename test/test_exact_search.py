@@ -106,6 +106,46 @@ def test_the_descent_ends_at_a_two_opt_optimum(seed):
     assert best_two_opt_gain(points, result.sequence, result.headings) <= 1e-7 * result.cost
 
 
+def best_stretch_move_gain(points, sequence, headings, longest):
+    """
+    Largest gain of moving a stretch of 2 to ``longest`` targets, by brute force.
+
+    The stretch goes between c and its successor, either way round (turned headings
+    when reversed), for c a candidate of one of its ends; headings stay.
+    """
+    n = len(sequence)
+    candidates = candidate_lists(points)
+    conf = [(*points[t], h) for t, h in zip(sequence, headings)]
+    turned = [(x, y, h + math.pi) for x, y, h in conf]
+    # Legs between tour positions: forward, into a turned end, out of a turned start.
+    leg = np.array([[dubins_length(a, b) for b in conf] for a in conf])
+    into_turned = np.array([[dubins_length(a, b) for b in turned] for a in conf])
+    out_of_turned = np.array([[dubins_length(a, b) for b in conf] for a in turned])
+    best = 0.0
+    for first in range(n):
+        for length in range(2, min(longest, n - 3) + 1):
+            last, p, q = (first + length - 1) % n, (first - 1) % n, (first + length) % n
+            removal = leg[p, first] + leg[last, q] - leg[p, q]
+            for k in range(length, n - 1):
+                c, cn = (first + k) % n, (first + k + 1) % n
+                if sequence[c] not in candidates[sequence[first]] and \
+                        sequence[c] not in candidates[sequence[last]]:
+                    continue
+                keep = leg[c, first] + leg[last, cn]
+                turn = into_turned[c, last] + out_of_turned[first, cn]
+                best = max(best, removal - (min(keep, turn) - leg[c, cn]))
+    return best
+
+
+def test_the_descent_ends_at_an_optimum_of_long_stretch_moves():
+    """A dense set, where moving whole passes merges loops: no move of <= 30 targets is left."""
+    points = random_instance(100, 10.0, seed=0)
+    sequence, headings = start(points)
+    result = improve_tour(points, sequence, headings, iterate=False, polish=False)
+    assert best_stretch_move_gain(points, result.sequence, result.headings, 30) <= \
+        1e-9 * result.cost
+
+
 def assert_headings_locally_optimal(points, result):
     """Assert that turning any one heading a little either way lengthens the tour."""
     total = sum(leg_lengths(points, result.sequence, result.headings))

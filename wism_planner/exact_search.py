@@ -21,9 +21,10 @@ by the Dubins lengths of the legs it changes.  Driven backwards, a Dubins path i
 forward path between the same points with both headings turned by pi, so
 ``L((a, ha), (b, hb)) = L((b, hb + pi), (a, ha + pi))``: reversing a stretch of the
 tour and turning its headings by pi changes only the two legs at its ends (2-opt).
-Or-opt moves a stretch of 1-3 targets between two others, either way round (a
+Or-opt moves a stretch of up to 30 targets between two others, either way round (a
 single target gets its best sampled heading for the new place); a heading move
-re-optimises one heading against its two legs.  Don't-look bits restart only the
+re-optimises one heading against its two legs.  The first descent moves stretches of
+up to 3 targets only, then it goes on with the long ones.  Don't-look bits restart only the
 targets around an accepted move.  Iterated local search kicks the local optimum by a
 double bridge inside a small window and keeps the result only if it is shorter.
 Every accepted move shortens the tour, so the result is never longer than the input.
@@ -87,6 +88,15 @@ _ACCEPT_LONGER = 1e-3
 _ROUND_K_MAX = 256
 _ROUND_GAP = 2e-3
 _ROUND_IRIS_SHARE = 0.2
+# Or-opt's longest stretch: in dense sets the tour is a few loops, and whole passes must
+# move to merge them; a candidate costs 3 legs whatever the length.  n = 100, 1 s, 20
+# instances x 5 seeds, mean C_r d = 1 / 10: 0.496 / 0.353 with 3 targets, 0.497 / 0.349
+# with 30; d = 10 at 10 s (3 x 5): 0.340 -> 0.332.  A sweep gets slower (n = 5000,
+# d = 10, from our Euclidean tour: 3.1 s to 5363 m with 3; then 30: 7.7 s to 4639 m,
+# 16: 7.8 s to 4832 m, 10: 5.7 s to 5130 m), so the first descent takes the short
+# stretches only.
+_SHORT_SEGMENT = 3
+_MAX_SEGMENT = 30
 PI = math.pi
 
 
@@ -283,9 +293,9 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed):
+def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_segment):
     """
-    Apply the first improving move of the stretch of 1-3 targets starting at a.
+    Apply the first improving move of a stretch of 1 to ``max_segment`` targets from a.
 
     The stretch goes between a neighbour c of one of its ends and c's successor,
     either way round; a single target takes its best sampled heading there.
@@ -294,7 +304,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed):
     """
     n = tour.shape[0]
     first = pos[a]
-    for length in range(1, 4):
+    for length in range(1, max_segment + 1):
         if length > n - 3:
             break
         if fixed >= 0 and (pos[fixed] - first) % n < length:
@@ -351,7 +361,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed):
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratch, touched,
-             moves, min_step, fixed):
+             moves, min_step, fixed, max_segment):
     """
     Apply improving moves from active targets; True once none is active.
 
@@ -367,7 +377,8 @@ def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratc
         if a < 0:
             return True
         if _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed) or \
-                _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed):
+                _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed,
+                        max_segment):
             for t in touched:
                 _reheading(pts, tour, pos, head, t, min_step, fixed)
                 active[t] = True
@@ -456,7 +467,7 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
             _reheading(pts, tour, pos, head, t, _SEARCH_STEP, fixed)
             active[t] = True
         while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
-                           touched, moves, _SEARCH_STEP, fixed):
+                           touched, moves, _SEARCH_STEP, fixed, _MAX_SEGMENT):
             pass
         cost = _tour_cost(pts, tour, head)
         stale[0] += 1
@@ -481,7 +492,9 @@ class SearchResult(NamedTuple):
     """
     A tour improved on true lengths: sequence from 0, headings, length (m), kicks.
 
-    ``local_optimum`` says whether the descent finished (no move improves the tour).
+    ``local_optimum`` says whether the descent over short stretches finished (no 2-opt,
+    heading or Or-opt move of up to 3 targets improves the tour), the final one's with
+    ``polish``.
     """
 
     sequence: np.ndarray
@@ -501,12 +514,13 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
 
     ``fixed``: the index of a target whose heading stays as given (a start pose).
 
-    Descends to a local optimum of the 2-opt, Or-opt and heading moves and then, with
-    ``iterate``, kicks and descends again until ``deadline`` expires (or after
-    ``max_kicks`` kicks); never longer than the input.  The search refines headings to
-    0.01 rad; with ``polish``, a final descent takes the best tour's to 1e-5 rad (time
-    for it is kept back from the kicks; leave it to a caller that re-heads the tour by
-    IRIS next).  Sets of fewer than 5 targets are returned as they are.
+    Descends to a local optimum of the 2-opt, Or-opt and heading moves (Or-opt's
+    stretches up to 3 targets long, then up to 30) and then, with ``iterate``, kicks and
+    descends again until ``deadline`` expires (or after ``max_kicks`` kicks); never
+    longer than the input.  The search refines headings to 0.01 rad; with ``polish``, a
+    final descent (stretches up to 3) takes the best tour's to 1e-5 rad (time for it is
+    kept back from the long stretches and the kicks; leave it to a caller that re-heads
+    the tour by IRIS next).  Sets of fewer than 5 targets are returned as they are.
     """
     r = float(turning_radius)
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64) / r)
@@ -531,12 +545,12 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     fixed = -1 if fixed is None else int(fixed)
     t0 = time.perf_counter()
 
-    def converge(min_step, until):
+    def converge(min_step, until, max_segment=_SHORT_SEGMENT):
         """Descend until a whole sweep makes no move (True) or ``until`` expires."""
         swept_at = -1
         while not until.expired():
             if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS,
-                        scratch, touched, moves, min_step, fixed):
+                        scratch, touched, moves, min_step, fixed, max_segment):
                 # A target is left inactive when only a neighbour's heading moved a
                 # little: sweep all until one whole sweep makes no move.
                 if moves[0] == swept_at:
@@ -545,10 +559,15 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
                 active[:] = True
         return False
 
-    converged = converge(_SEARCH_STEP, deadline)
+    descended = converge(_SEARCH_STEP, deadline)
     # The final descent to _FINE_STEP, from a local optimum, took 1.3-1.9 times the first
-    # descent's time (n = 100-2000, LKH's tour): the kicks leave it twice that.
+    # descent's time (n = 100-2000, LKH's tour): the long stretches and the kicks leave
+    # it twice that.
     reserve = _FINE_RESERVE * (time.perf_counter() - t0) if polish else 0.0
+    if descended:
+        active[:] = True
+    converged = descended and converge(_SEARCH_STEP, deadline.until(deadline.end - reserve),
+                                       _MAX_SEGMENT)
     cost = _tour_cost(pts, tour, head)
     kicks = kept = 0
     # Kicks go on until the deadline: without one there is no end.
@@ -572,14 +591,14 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
             kicks += chunk
         tour, head = best_tour, best_head
         pos[tour] = np.arange(n)
-    if converged and polish:
+    if descended and polish:
         active[:] = True
-        converged = converge(_FINE_STEP, deadline)
+        descended = converge(_FINE_STEP, deadline)
         cost = _tour_cost(pts, tour, head)
     if not cost < start_cost:
         tour, head, cost = start_tour, start_head, start_cost
     tour = start_at_zero(tour)
-    return SearchResult(tour, head[tour], cost * r, kicks, kept, converged)
+    return SearchResult(tour, head[tour], cost * r, kicks, kept, descended)
 
 
 def candidate_lists(pts) -> np.ndarray:
