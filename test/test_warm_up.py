@@ -19,6 +19,7 @@ Both ways of warming up: by planning every branch, and from the warm-up record t
 warm-up writes when numba's cache held every kernel.
 """
 
+import concurrent.futures
 import json
 import os
 import pickle
@@ -86,25 +87,48 @@ print(json.dumps({'changed': {k: [before.get(k), v] for k, v in after.items()
 """
 
 
-@pytest.mark.parametrize('method', METHODS)
-def test_no_request_compiles_after_the_warm_up(method, tmp_path):
+def _warm_up_runs(method, record_dir):
     """
-    Fresh processes on a private record directory: warmed up by planning, then by the record.
+    Run the battery in fresh processes on a private record directory until one loads it.
+
+    A cold numba cache: the first run compiles, the second writes the record, the third
+    loads it.  Returns the runs' reports, or the failing run's stderr.
+    """
+    env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(record_dir))
+    runs = []
+    while len(runs) < 3 and not (runs and runs[-1]['recorded']):
+        result = subprocess.run([sys.executable, '-c', _BATTERY, method], capture_output=True,
+                                text=True, timeout=600, env=env)
+        if result.returncode != 0:
+            return result.stderr
+        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
+    return runs
+
+
+@pytest.fixture(scope='module')
+def warm_up_runs(tmp_path_factory):
+    """Every method's runs, two methods at a time (one a core: the runs are CPU-bound)."""
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        futures = {method: pool.submit(_warm_up_runs, method, tmp_path_factory.mktemp(method))
+                   for method in METHODS}
+        return {method: future.result() for method, future in futures.items()}
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_no_request_compiles_after_the_warm_up(method, warm_up_runs):
+    """
+    Fresh processes: warmed up by planning, then by the record; nothing compiles after.
 
     A warm-up that compiled nothing writes the record; the next process must load it.
     """
-    env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(tmp_path))
-    runs = []
-    while not runs or not runs[-1]['recorded']:
-        # A cold numba cache: the first run compiles, the second writes, the third loads.
-        assert len(runs) < 3, runs
-        result = subprocess.run([sys.executable, '-c', _BATTERY, method], capture_output=True,
-                                text=True, timeout=600, env=env)
-        assert result.returncode == 0, result.stderr
-        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
-        assert runs[-1]['changed'] == {}, runs
-        if len(runs) > 1 and not runs[-2]['compiled']:
-            assert runs[-1]['recorded'], runs
+    runs = warm_up_runs[method]
+    assert isinstance(runs, list), runs
+    assert runs[-1]['recorded'], runs
+    for earlier, later in zip(runs, runs[1:]):
+        assert not earlier['recorded']
+        if not earlier['compiled']:
+            assert later['recorded'], runs
+    assert all(run['changed'] == {} for run in runs), runs
 
 
 @pytest.mark.parametrize('content', [b'', b'not a pickle',
