@@ -18,6 +18,7 @@
 import importlib
 import os
 from pathlib import Path
+import re
 
 import pytest
 
@@ -146,6 +147,18 @@ def brute_force(points, start, end, intervals, k=72):
         best = min(best, dense_optimum(locations, np.arange(len(locations)), 1.0, k,
                                        closed=end == 'closed', intervals=bounds))
     return best
+
+
+def planned_warnings(message: str) -> int:
+    """
+    Return N of a plan's status message, `planned` (N = 0) or `planned (N warnings)`.
+
+    The interface's contract: a phase the budget cut adds a warning; a loaded machine may cut
+    one (LKH's child on a busy CI runner), so a test of something else accepts either form.
+    """
+    match = re.fullmatch(r'planned(?: \(([1-9][0-9]*) warnings\))?', message)
+    assert match, f'not a plan status: {message!r}'
+    return int(match.group(1) or 0)
 
 
 def private_domain_id() -> int:

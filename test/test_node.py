@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 import pytest
-from support import child_processes, import_rclpy, private_domain_id
+from support import child_processes, import_rclpy, planned_warnings, private_domain_id
 
 rclpy = import_rclpy()
 
@@ -294,7 +294,9 @@ def test_bad_input_is_logged_and_the_node_keeps_planning(ros):
         return {kv.key: kv.value for kv in probe.inbox['status'][-1][1].values}
 
     assert probe.spin_until(lambda: last_status()['targets'] == str(len(TARGETS)), 5.0)
-    assert probe.inbox['status'][-1][1].message == 'planned'
+    planned = probe.inbox['status'][-1][1]
+    assert planned.level == (DiagnosticStatus.WARN if planned_warnings(planned.message)
+                             else DiagnosticStatus.OK)
     values = last_status()
     assert values['frame_id'] == 'map'
     assert float(values['cost']) == pytest.approx(
@@ -702,7 +704,9 @@ def test_bound_time_publishes_the_proven_bound_after_the_path(ros):
     _, path, waypoints = probe.next_path(1)
     assert probe.spin_until(lambda: len(probe.inbox['status']) >= 2, 10.0)
     planned, bounded = (msg for _, msg in probe.inbox['status'][:2])
-    assert (planned.message, bounded.message) == ('planned', 'bounded')
+    assert planned.level == (DiagnosticStatus.WARN if planned_warnings(planned.message)
+                             else DiagnosticStatus.OK)
+    assert bounded.message == 'bounded'
     assert bounded.level == DiagnosticStatus.OK
     values = {kv.key: kv.value for kv in bounded.values}
     cost = closed_dubins_length(waypoints, planner.get_parameter('turning_radius').value)
