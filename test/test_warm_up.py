@@ -19,15 +19,21 @@ Both ways of warming up: by planning every branch, and from the warm-up record t
 warm-up writes when numba's cache held every kernel.
 """
 
+import ast
 import concurrent.futures
+import importlib
 import json
 import os
+from pathlib import Path
 import pickle
+import pkgutil
 import subprocess
 import sys
 
+from numba.core.registry import CPUDispatcher
 import pytest
 
+import wism_planner
 from wism_planner import dubins_length, kernel_cache
 from wism_planner.solver import METHODS
 
@@ -155,3 +161,42 @@ def test_an_unwritable_record_directory_costs_nothing(tmp_path, monkeypatch):
     monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(tmp_path / 'records'))
     kernel_cache.record('awism-ea', False)
     assert kernel_cache.load('awism-ea', False) is True
+
+
+def _literal_calls(module) -> list:
+    """Return 'kernel -> callee(argument)' where a kernel passes a constant to a kernel."""
+    kernels = {name for name, value in vars(module).items() if isinstance(value, CPUDispatcher)}
+    constants = {name for name, value in vars(module).items()
+                 if isinstance(value, (bool, int)) and name not in kernels}
+    found = []
+    for function in ast.parse(Path(module.__file__).read_text()).body:
+        if not isinstance(function, ast.FunctionDef) or function.name not in kernels:
+            continue
+        for call in ast.walk(function):
+            if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name) and
+                    call.func.id in kernels):
+                continue
+            if vars(module)[call.func.id].targetoptions.get('inline', 'never') != 'never':
+                continue  # inlined: its body is specialised inside the caller anyway
+            for argument in [*call.args, *(keyword.value for keyword in call.keywords)]:
+                if isinstance(argument, ast.Constant) and isinstance(argument.value, int) or \
+                        isinstance(argument, ast.Name) and argument.id in constants:
+                    found.append(f'{module.__name__}:{call.lineno}: {function.name} -> '
+                                 f'{call.func.id}({ast.unparse(argument)})')
+    return found
+
+
+def test_no_kernel_passes_a_literal_to_another():
+    """
+    A constant passed from one kernel to another makes numba compile the callee again.
+
+    numba types a constant (or a module-level int or bool) as a Literal and specialises
+    the callee, and all it calls, on its value (its "Notes on Literal Types"); the same
+    callee called from Python, or with a variable, compiles once more: before this
+    check, 11 such calls cost 12 s of awism-ea's and 7 s of wiris-ea's cold start
+    (benchmarks/compile.py).  ``bool(False)``, ``int(0)`` pass a run-time value.
+    """
+    found = []
+    for info in pkgutil.iter_modules(wism_planner.__path__):
+        found += _literal_calls(importlib.import_module(f'wism_planner.{info.name}'))
+    assert not found, '\n'.join(found)

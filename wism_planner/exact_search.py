@@ -338,7 +338,8 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
                     via = _via(pts, c, head[c], s0, cn, head[cn])
                     cost, h = _place(pts, via, c, s0, cn, head[s0], _via_cost(via, head[s0]))
                     if removal - (cost - base) > _EPS:
-                        _move_segment(tour, pos, first, 1, c, False, scratch)
+                        # Run-time arguments: literals would compile _move_segment again.
+                        _move_segment(tour, pos, first, length, c, bool(False), scratch)
                         head[s0] = h
                         touched[:] = np.array([p, q, s0, s0, c, cn])
                         return True
@@ -466,8 +467,9 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
             t = tour[(start + k) % n]
             _reheading(pts, tour, pos, head, t, _SEARCH_STEP, fixed)
             active[t] = True
+        # int(): the global as a literal would make numba compile _descend a second time.
         while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
-                           touched, moves, _SEARCH_STEP, fixed, _MAX_SEGMENT):
+                           touched, moves, _SEARCH_STEP, fixed, int(_MAX_SEGMENT)):
             pass
         cost = _tour_cost(pts, tour, head)
         stale[0] += 1

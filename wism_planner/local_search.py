@@ -66,6 +66,8 @@ def _two_opt_delta(pts, tour, i, j, w, model, cache, work, old, new):
     (or a short complement) is compared as one chain around it.
     """
     n = tour.shape[0]
+    # A run-time 0: a literal 0 would make numba compile _fill a second time.
+    origin = int(0)
     length = (j - i) % n
     if length < 2 or n - length < 2:
         return 0.0
@@ -76,8 +78,8 @@ def _two_opt_delta(pts, tour, i, j, w, model, cache, work, old, new):
     if length < 2 * w:
         # One chain: w before i+1, the stretch, w after j.
         size = length + 2 * w
-        _fill(tour, i - w + 1, size, old, 0)
-        at = _fill(tour, i - w + 1, w, new, 0)
+        _fill(tour, i - w + 1, size, old, origin)
+        at = _fill(tour, i - w + 1, w, new, origin)
         at = _fill_reversed(tour, j, length, new, at)
         _fill(tour, j + 1, w, new, at)
         return chain_cost(pts, new, size, n, model, cache, work) - \
@@ -85,14 +87,14 @@ def _two_opt_delta(pts, tour, i, j, w, model, cache, work, old, new):
     size = 2 * w
     delta = 0.0
     # Around (i, i+1): ... t[i-w+1..i], then t[j], t[j-1], ...
-    _fill(tour, i - w + 1, size, old, 0)
-    at = _fill(tour, i - w + 1, w, new, 0)
+    _fill(tour, i - w + 1, size, old, origin)
+    at = _fill(tour, i - w + 1, w, new, origin)
     _fill_reversed(tour, j, w, new, at)
     delta += chain_cost(pts, new, size, n, model, cache, work) - \
         chain_cost(pts, old, size, n, model, cache, work)
     # Around (j, j+1): ... t[i+w], ..., t[i+1], then t[j+1..j+w].
-    _fill(tour, j - w + 1, size, old, 0)
-    at = _fill_reversed(tour, i + w, w, new, 0)
+    _fill(tour, j - w + 1, size, old, origin)
+    at = _fill_reversed(tour, i + w, w, new, origin)
     _fill(tour, j + 1, w, new, at)
     delta += chain_cost(pts, new, size, n, model, cache, work) - \
         chain_cost(pts, old, size, n, model, cache, work)

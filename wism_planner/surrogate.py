@@ -207,7 +207,9 @@ def _predict_window(pts, idx, model, work):
         for j in range(idx.shape[0]):
             window[j, 0] = pts[idx[j], 0]
             window[j, 1] = pts[idx[j], 1]
-        y = min(y, leg_heading_cost(window, False))
+        # bool(): a run-time flag; a literal False would make numba compile the whole
+        # DTP chain below leg_heading_cost a second time (5 s of a cold start).
+        y = min(y, leg_heading_cost(window, bool(False)))
     return y
 
 

@@ -172,7 +172,9 @@ def lookup(keys, values, stats, key):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _open_iris(window, k_max, gap_tolerance):
     """Open-DTP cost + 1j * its lower bound of ``window`` (unit radius), by IRIS."""
-    cost, lower = iris_kernel(window, False, k_max, gap_tolerance, _NO_HEADINGS,
+    # bool(): a run-time flag; a literal False would make numba compile IRIS's whole
+    # chain a second time (15 s of a cold start).
+    cost, lower = iris_kernel(window, bool(False), k_max, gap_tolerance, _NO_HEADINGS,
                               free_intervals(window.shape[0]), np.inf)[:2]
     return complex(cost, min(lower, cost))
 
