@@ -638,7 +638,10 @@ def _sample_legs(starts, ends, turning_radius, step, steering):
                                ends[i, 1], ends[i, 2], turning_radius, step, steering)
         last = leg.shape[0] - 1
         for j in range(0 if i == 0 else 1, last + 1):
-            poses[row] = leg[j]
+            # Element-wise: a row assignment compiles numba's broadcasting (2.4 s cold).
+            poses[row, 0] = leg[j, 0]
+            poses[row, 1] = leg[j, 1]
+            poses[row, 2] = leg[j, 2]
             legs[row] = i
             along[row] = lengths[i] if j == last else min(j * step, lengths[i])
             row += 1

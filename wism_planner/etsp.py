@@ -244,7 +244,8 @@ def _hilbert_order(points):
     extent = max(points[:, 0].max() - x0, points[:, 1].max() - y0)
     side = 1 << 16
     scale = (side - 1) / extent if extent > 0.0 else 0.0
-    keys = np.empty(n, dtype=np.int64)
+    # Float keys (exact below 2^53): their sort is the one the EA compiles already.
+    keys = np.empty(n)
     for i in range(n):
         x = np.int64((points[i, 0] - x0) * scale)
         y = np.int64((points[i, 1] - y0) * scale)
@@ -270,7 +271,8 @@ def neighbour_lists(points, k):
     """Return the ``k`` nearest other points of each point, nearest first (x sweep)."""
     n = points.shape[0]
     k = min(k, n - 1)
-    order = np.argsort(points[:, 0], kind='mergesort')
+    # A contiguous copy: the sort compiled for the EA's fitness serves it too.
+    order = np.argsort(points[:, 0].copy(), kind='mergesort')
     rank = np.empty(n, dtype=np.int64)
     for r in range(n):
         rank[order[r]] = r
