@@ -31,6 +31,7 @@ import subprocess
 import sys
 
 from numba.core.registry import CPUDispatcher
+import numpy as np
 import pytest
 
 import wism_planner
@@ -164,10 +165,12 @@ def test_an_unwritable_record_directory_costs_nothing(tmp_path, monkeypatch):
 
 
 def _literal_calls(module) -> list:
-    """Return 'kernel -> callee(argument)' where a kernel passes a constant to a kernel."""
+    """Return 'kernel -> callee(argument)' where a kernel passes a constant on to a kernel."""
     kernels = {name for name, value in vars(module).items() if isinstance(value, CPUDispatcher)}
+    # Module-level ints, bools and arrays: a kernel sees them as constants (an array
+    # read-only), so passing one on specialises the callee like a literal does.
     constants = {name for name, value in vars(module).items()
-                 if isinstance(value, (bool, int)) and name not in kernels}
+                 if isinstance(value, (bool, int, np.ndarray)) and name not in kernels}
     found = []
     for function in ast.parse(Path(module.__file__).read_text()).body:
         if not isinstance(function, ast.FunctionDef) or function.name not in kernels:

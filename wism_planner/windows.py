@@ -37,7 +37,6 @@ from .validation import check_integer, check_points, check_sequence
 
 # Fibonacci hashing constant (2^64 / golden ratio) for the window-cost table.
 _HASH_MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)
-_NO_HEADINGS = np.zeros(0)
 
 
 def windows(sequence, window_size: int = 3) -> np.ndarray:
@@ -172,9 +171,9 @@ def lookup(keys, values, stats, key):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _open_iris(window, k_max, gap_tolerance):
     """Open-DTP cost + 1j * its lower bound of ``window`` (unit radius), by IRIS."""
-    # bool(): a run-time flag; a literal False would make numba compile IRIS's whole
-    # chain a second time (15 s of a cold start).
-    cost, lower = iris_kernel(window, bool(False), k_max, gap_tolerance, _NO_HEADINGS,
+    # bool() and a new array: a literal False, or a global array (read-only in a kernel),
+    # would make numba compile IRIS's whole chain a second time (15 s of a cold start).
+    cost, lower = iris_kernel(window, bool(False), k_max, gap_tolerance, np.empty(0),
                               free_intervals(window.shape[0]), np.inf)[:2]
     return complex(cost, min(lower, cost))
 
