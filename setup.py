@@ -37,8 +37,9 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     packages=find_packages(exclude=['test', 'test.*', 'benchmarks']),
-    # The shipped surrogate model and its model card.
-    package_data={package_name: ['models/*.npz', 'models/*.json', 'models/*.md']},
+    # The shipped surrogate model and its model card; the kernels a cold start compiles.
+    package_data={package_name: ['models/*.npz', 'models/*.json', 'models/*.md',
+                                 'kernels.json']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

@@ -18,11 +18,14 @@ Where a cold start's compile time goes: numba's compile events of each method's 
 
 Each method warms up in a fresh interpreter on an empty numba cache (its own, or with
 ``--shared`` one cache for the methods in the order given, as a user who switches
-methods pays).  Prints the warm-up's seconds, the compile seconds per package kernel
-(its own, callees' compiles left out; summed over its signatures) and every kernel
-compiled for more than one signature or for a literal argument (a constant passed from
-a kernel: numba specialises on it and compiles the callee and everything it calls
-again).
+methods pays), compiling in that process alone unless ``--processes`` says otherwise
+(``--processes 0``: the cold start users get, on every core).  Prints the warm-up's
+seconds, the compile seconds per package kernel (its own, callees' compiles left out;
+summed over its signatures) and every kernel compiled for more than one signature or for
+a literal argument (a constant passed from a kernel: numba specialises on it and
+compiles the callee and everything it calls again).  ``--write-hints`` writes every
+method's compiles to the package's ``kernels.json``, the order in which a cold warm-up
+compiles them on every core (:mod:`wism_planner.kernel_cache`).
 """
 
 import argparse
@@ -56,6 +59,7 @@ class Timer(event.Listener):
         args = e.data['args']
         compiled.append({
             'kernel': function.__module__ + ':' + function.__qualname__,
+            'signature': [repr(a) for a in args],
             'own': seconds - nested,
             'literals': [f'{i}: {a}' for i, a in enumerate(args) if isinstance(a, types.Literal)],
         })
@@ -67,9 +71,10 @@ print(json.dumps({'seconds': seconds, 'compiled': compiled}))
 """
 
 
-def measure(method: str, cache_dir: str) -> dict:
-    """Warm ``method`` up in a fresh interpreter on ``cache_dir``; return its compile events."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, WISM_PLANNER_CACHE_DIR=cache_dir)
+def measure(method: str, cache_dir: str, processes: int = 1) -> dict:
+    """Warm ``method`` up in a fresh interpreter on ``cache_dir``; its compile events."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, WISM_PLANNER_CACHE_DIR=cache_dir,
+               WISM_PLANNER_COMPILE_PROCESSES=str(processes))
     out = subprocess.run([sys.executable, '-c', CHILD, method], env=env, check=True,
                          capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
@@ -100,6 +105,7 @@ def report(method: str, result: dict, top: int) -> None:
 
 
 def main():
+    from wism_planner import kernel_cache
     from wism_planner.solver import METHODS
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -107,15 +113,30 @@ def main():
     parser.add_argument('--shared', action='store_true',
                         help='one cache for the methods in turn (what each adds)')
     parser.add_argument('--top', type=int, default=12, help='kernels listed per method')
+    parser.add_argument('--processes', type=int, default=1,
+                        help='compiling processes (WISM_PLANNER_COMPILE_PROCESSES; 0: one a '
+                             'core, as users get; only 1 sees every compile)')
+    parser.add_argument('--write-hints', action='store_true',
+                        help="write every method's compiles (own caches) to the package's "
+                             'kernels.json, which a cold warm-up compiles on every core')
     args = parser.parse_args()
+    if args.write_hints:
+        args.methods, args.shared, args.processes = list(METHODS), False, 1
+    hints = {}
     with tempfile.TemporaryDirectory() as shared:
         for method in args.methods:
             if args.shared:
-                result = measure(method, shared)
+                result = measure(method, shared, args.processes)
             else:
                 with tempfile.TemporaryDirectory() as own:
-                    result = measure(method, own)
+                    result = measure(method, own, args.processes)
             report(method, result, args.top)
+            hints[method] = [(entry['kernel'], entry['signature'], entry['own'])
+                             for entry in result['compiled']
+                             if entry['kernel'].startswith('wism_planner.')]
+    if args.write_hints:
+        kernel_cache.write_hints(hints)
+        print(f'\nwrote {kernel_cache.HINTS}')
 
 
 if __name__ == '__main__':

@@ -88,9 +88,15 @@ for n in (1, 2, 3, 5, 8, 9, 40):
     if method == 'awism-ea' and n > 1:
         plan_tour(points[1:], time_limit=0.05, initial=tour)
 after = signatures()
+held = {}
+for module in list(sys.modules.values()):
+    for value in list(vars(module).values()) if module else ():
+        if isinstance(value, numba.core.registry.CPUDispatcher) and value.signatures:
+            name = value.py_func.__module__ + ':' + value.py_func.__qualname__
+            held[name] = [[repr(t) for t in signature] for signature in value.signatures]
 print(json.dumps({'changed': {k: [before.get(k), v] for k, v in after.items()
                               if before.get(k) != v},
-                  'compiled': compiled, 'recorded': recorded}))
+                  'compiled': compiled, 'recorded': recorded, 'held': held}))
 """
 
 
@@ -136,6 +142,25 @@ def test_no_request_compiles_after_the_warm_up(method, warm_up_runs):
         if not earlier['compiled']:
             assert later['recorded'], runs
     assert all(run['changed'] == {} for run in runs), runs
+
+
+@pytest.mark.parametrize('method', METHODS)
+def test_the_shipped_hints_hold_every_signature_a_method_reaches(method, warm_up_runs):
+    """
+    kernels.json lists what numba's dispatchers hold after the warm-up and the battery.
+
+    Otherwise a cold start compiles the missing kernels in one process: after changing
+    a kernel's signature, run `python benchmarks/compile.py --write-hints`.
+    """
+    runs = warm_up_runs[method]
+    assert isinstance(runs, list), runs
+    hinted = {(entry['kernel'], tuple(signature))
+              for entry in kernel_cache._hinted(method)
+              for signature in entry['signatures']}
+    held = {(kernel, tuple(signature)) for run in runs
+            for kernel, signatures in run['held'].items() if kernel.startswith('wism_planner.')
+            for signature in signatures}
+    assert held and held <= hinted, sorted(held - hinted)
 
 
 @pytest.mark.parametrize('content', [b'', b'not a pickle',
@@ -203,3 +228,74 @@ def test_no_kernel_passes_a_literal_to_another():
     for info in pkgutil.iter_modules(wism_planner.__path__):
         found += _literal_calls(importlib.import_module(f'wism_planner.{info.name}'))
     assert not found, '\n'.join(found)
+
+
+# A fresh process on an empty cache: precompile the hinted kernels, then load each in this
+# process; prints whether children compiled and how many signatures compiled here after.
+_PRECOMPILE = r"""
+import json, sys
+from pathlib import Path
+from wism_planner import kernel_cache
+hints = Path(sys.argv[1])
+compiled = kernel_cache.precompile('awism-ea', hints)
+again = kernel_cache.precompile('awism-ea', hints)
+here = []
+for entry in kernel_cache._hinted('awism-ea', hints):
+    try:
+        here.append(kernel_cache._compile_entry(entry))
+    except AttributeError:
+        here.append(None)
+print(json.dumps({'compiled': compiled, 'again': again, 'here': here}))
+"""
+
+
+def _precompile_run(hints, tmp_path, processes='2'):
+    """Run _PRECOMPILE on an empty cache in tmp_path; return its report."""
+    cache = tmp_path / 'cache'
+    cache.mkdir(exist_ok=True)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), WISM_PLANNER_CACHE_DIR=str(cache),
+               WISM_PLANNER_COMPILE_PROCESSES=processes)
+    result = subprocess.run([sys.executable, '-c', _PRECOMPILE, str(hints)], env=env,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def _small_hints(tmp_path, extra=()):
+    """Write the first few (cheap) awism-ea hints, then ``extra`` entries; return the path."""
+    entries = kernel_cache._hinted('awism-ea')
+    cheap = [entry for entry in entries if entry['seconds'] < 0.5][:4]
+    path = tmp_path / 'kernels.json'
+    path.write_text(json.dumps({'kernels': [*cheap[:2], *extra, *cheap[2:]]}))
+    return path
+
+
+def test_children_compile_what_an_empty_cache_lacks(tmp_path):
+    """
+    Children compile the hinted kernels into the empty cache; this process only loads them.
+
+    numba's own statistics judge it: after precompile, no hinted signature is a cache
+    miss here; on the now warm cache precompile starts no children.
+    """
+    report = _precompile_run(_small_hints(tmp_path), tmp_path)
+    assert report['compiled'] is True and report['again'] is False
+    # One entry is the probe, compiled here before; the children compiled the rest.
+    assert report['here'] == [0, 0, 0, 0], report
+
+
+def test_a_failing_child_or_one_process_costs_only_the_speed_up(tmp_path):
+    """A broken entry is left to the warm-up; one process, or no hints, compiles in place."""
+    broken = {'kernel': 'wism_planner.dubins:no_such_kernel', 'signatures': [['float64']],
+              'seconds': 1.0, 'methods': ['awism-ea']}
+    report = _precompile_run(_small_hints(tmp_path, [broken]), tmp_path)
+    assert report['compiled'] is True
+    # Every real entry was compiled by a child, loaded here; the broken one fails here too.
+    assert report['here'] == [0, 0, None, 0, 0], report
+    single = tmp_path / 'single'
+    single.mkdir()
+    report = _precompile_run(_small_hints(single), single, processes='1')
+    assert report['compiled'] is False and sum(report['here']) > 0
+    missing = tmp_path / 'missing'
+    missing.mkdir()
+    report = _precompile_run(missing / 'kernels.json', missing)
+    assert report == {'compiled': False, 'again': False, 'here': []}

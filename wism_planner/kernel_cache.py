@@ -27,22 +27,38 @@ versions: after any change the plans run again and write a new one.
 The records go to ``WISM_PLANNER_CACHE_DIR``, else ``NUMBA_CACHE_DIR``, else
 ``~/.cache/wism_planner`` (``$XDG_CACHE_HOME``).  A directory that cannot be written
 only costs the saving.
+
+On an empty cache (a fresh install, an upgrade) the kernels compile on every core first:
+``kernels.json``, shipped beside this module, lists each method's kernel signatures in the
+order a cold warm-up finished them (callees before callers), and child processes compile
+them into numba's cache, which the warm-up then loads.  ``benchmarks/compile.py
+--write-hints`` writes the file; a child that fails only leaves its kernels to the
+warm-up.
 """
 
 import hashlib
 import importlib
+import json
 import logging
 import os
 from pathlib import Path
 import pickle
+import queue
+import subprocess
 import sys
 import tempfile
+import threading
 
 import numba
+from numba.core import types
 from numba.core.registry import CPUDispatcher
 
 _LOGGER = logging.getLogger('wism_planner')
 _PACKAGE = __name__.rpartition('.')[0]
+HINTS = Path(__file__).with_name('kernels.json')
+# Compiling processes at most: past the longest chain of callees more add little.
+_MAX_PROCESSES = 8
+_CHILD_EXIT_SECONDS = 5.0
 
 
 def record_dir() -> Path:
@@ -135,3 +151,150 @@ def load(method: str, with_model: bool) -> bool:
     _LOGGER.debug('loaded %d kernel signatures from the warm-up record %s',
                   sum(map(len, signatures.values())), path)
     return True
+
+
+def write_hints(compiled: dict, path: Path = HINTS) -> None:
+    """
+    Write ``kernels.json`` from cold warm-ups: ``compiled[method]`` lists its package compiles.
+
+    Each compile is (kernel 'module:name', argument types' reprs, own seconds), in the
+    order they finished; a kernel's signatures stay together, at its first one.
+    """
+    kernels = {}
+    for method, compiles in compiled.items():
+        for kernel, signature, seconds in compiles:
+            entry = kernels.setdefault(kernel, {'kernel': kernel, 'signatures': [],
+                                                'seconds': 0.0, 'methods': []})
+            if signature not in entry['signatures']:
+                entry['signatures'].append(signature)
+                entry['seconds'] = round(entry['seconds'] + seconds, 3)
+            if method not in entry['methods']:
+                entry['methods'].append(method)
+    content = {'numba': numba.__version__, 'kernels': list(kernels.values())}
+    path.write_text(json.dumps(content, indent=1) + '\n')
+
+
+def compile_processes() -> int:
+    """
+    Return how many processes compile a cold cache: ``WISM_PLANNER_COMPILE_PROCESSES``.
+
+    Unset (or not a positive integer): the cores this process may use, at most
+    _MAX_PROCESSES; 1 compiles in the warm-up's own process alone.
+    """
+    try:
+        wanted = int(os.environ.get('WISM_PLANNER_COMPILE_PROCESSES', ''))
+    except ValueError:
+        wanted = 0
+    if wanted >= 1:
+        return wanted
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else \
+        os.cpu_count() or 1
+    return min(cores, _MAX_PROCESSES)
+
+
+def _hinted(method: str, path: Path = HINTS) -> list:
+    """Return ``method``'s entries of the hints file, in order; [] if it cannot be read."""
+    try:
+        content = json.loads(path.read_text())
+        return [entry for entry in content['kernels'] if method in entry['methods']]
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        _LOGGER.debug('kernel hints %s not used: %r', path, error)
+        return []
+
+
+def _compile_entry(entry: dict) -> int:
+    """Compile (or load) one hinted kernel's signatures; return how many compiled."""
+    module_name, _, attribute = entry['kernel'].partition(':')
+    kernel = getattr(importlib.import_module(module_name), attribute)
+    namespace = {'__builtins__': {}, **vars(types)}
+    before = sum(kernel.stats.cache_misses.values())
+    for signature in entry['signatures']:
+        kernel.compile(tuple(eval(argument, namespace) for argument in signature))
+    return sum(kernel.stats.cache_misses.values()) - before
+
+
+def precompile(method: str, path: Path = HINTS) -> bool:
+    """
+    Compile ``method``'s hinted kernels on every core when numba's cache lacks them.
+
+    Returns whether child processes compiled: False on a warm cache (the first hinted
+    kernel loads from it), on one core, or without hints.  Children that fail or die
+    only leave their kernels to the caller's warm-up.
+    """
+    entries = _hinted(method, path)
+    processes = min(compile_processes(), len(entries) - 1)
+    if processes < 2:
+        return False
+    # The cheapest kernel probes the cache: loaded, the cache is warm.
+    probe = min(range(len(entries)), key=lambda index: entries[index]['seconds'])
+    try:
+        if not _compile_entry(entries[probe]):
+            return False
+    except Exception as error:  # noqa: B902 - stale hints only cost the speed-up
+        _LOGGER.debug('kernel hints %s not used: %r', path, error)
+        return False
+    _LOGGER.info('compiling the kernels of %s on %d processes (an empty numba cache: a '
+                 'fresh install or an upgrade; once only)', method, processes)
+    tasks = queue.Queue()
+    for index in range(len(entries)):
+        if index != probe:
+            tasks.put(index)
+    command = [sys.executable, '-m', __name__, method, str(path)]
+    children = []
+
+    def feed(child):
+        # One task at a time: the child answers each index once it is in the cache.
+        try:
+            while True:
+                try:
+                    index = tasks.get_nowait()
+                except queue.Empty:
+                    return
+                child.stdin.write(f'{index}\n')
+                child.stdin.flush()
+                if not child.stdout.readline():
+                    return
+        except OSError:
+            return
+        finally:
+            child.stdin.close()
+
+    try:
+        for _ in range(processes):
+            children.append(subprocess.Popen(command, stdin=subprocess.PIPE,
+                                             stdout=subprocess.PIPE,
+                                             stderr=subprocess.DEVNULL, text=True))
+        feeders = [threading.Thread(target=feed, args=(child,), daemon=True)
+                   for child in children]
+        for feeder in feeders:
+            feeder.start()
+        for feeder in feeders:
+            feeder.join()
+    except OSError as error:
+        _LOGGER.debug('kernel compiling processes failed: %r', error)
+    finally:
+        for child in children:
+            # A child whose stdin closed ends after its compile; an interrupted one is killed.
+            try:
+                child.wait(timeout=_CHILD_EXIT_SECONDS)
+            except subprocess.TimeoutExpired:
+                child.kill()
+                child.wait()
+            child.stdout.close()
+    return True
+
+
+def _serve(method: str, path: str) -> None:
+    """Child of :func:`precompile`: compile each entry index read from stdin, echo it."""
+    entries = _hinted(method, Path(path))
+    for line in sys.stdin:
+        try:
+            _compile_entry(entries[int(line)])
+        except Exception:  # noqa: B902 - the parent's warm-up compiles what failed here
+            pass
+        sys.stdout.write(line)
+        sys.stdout.flush()
+
+
+if __name__ == '__main__':
+    _serve(*sys.argv[1:3])

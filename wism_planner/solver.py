@@ -295,6 +295,8 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
         _WARMING.active = True
         try:
             recorded = kernel_cache.load(method, model is not None)
+            if not recorded:
+                kernel_cache.precompile(method)
             tour = None
             # With the record's kernels loaded, one plan does what else is done once per
             # process (imports, the default model).
