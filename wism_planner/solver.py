@@ -283,7 +283,9 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     cache); plans of every branch a request can take (small sets, the end modes,
     intervals, duplicates, a replan) do that here, or, where an earlier warm-up left a
     record of their signatures (:mod:`~wism_planner.kernel_cache`), loading those does.
-    :func:`plan_tour` calls it before its clock starts when a method is not warm yet.
+    On an empty cache, child processes on every core compile the method's kernels first
+    (:func:`~wism_planner.kernel_cache.precompile`).  :func:`plan_tour` calls it before
+    its clock starts when a method is not warm yet.
     """
     t0 = time.perf_counter()
     options = {} if method in ('aa', 'sa') else {'seed': 0, 'k_max': 8}
