@@ -31,11 +31,13 @@ only costs the saving.
 On an empty cache (a fresh install, an upgrade) the kernels compile on every core first:
 ``kernels.json``, shipped beside this module, lists each method's kernel signatures in the
 order a cold warm-up finished them (callees before callers), and child processes compile
-them into numba's cache, which the warm-up then loads.  ``benchmarks/compile.py
+them into numba's cache, each kernel after the kernels its source calls, which the warm-up
+then loads.  ``benchmarks/compile.py
 --write-hints`` writes the file; a child that fails only leaves its kernels to the
 warm-up.
 """
 
+import ast
 import hashlib
 import importlib
 import json
@@ -43,7 +45,6 @@ import logging
 import os
 from pathlib import Path
 import pickle
-import queue
 import subprocess
 import sys
 import tempfile
@@ -192,6 +193,30 @@ def compile_processes() -> int:
     return min(cores, _MAX_PROCESSES)
 
 
+def _callees() -> dict:
+    """Return, per package kernel 'module:name', the package kernels its source calls."""
+    found = {}
+    for module_name, module in list(sys.modules.items()):
+        if module is None or not module_name.startswith(_PACKAGE + '.'):
+            continue
+        names = vars(module)
+        try:
+            tree = ast.parse(Path(module.__file__).read_text())
+        except (OSError, SyntaxError, TypeError):
+            continue
+        for function in tree.body:
+            kernel = names.get(getattr(function, 'name', None))
+            if not isinstance(kernel, CPUDispatcher):
+                continue
+            calls = found.setdefault(f'{module_name}:{function.name}', set())
+            for node in ast.walk(function):
+                if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and \
+                        isinstance(names.get(node.func.id), CPUDispatcher):
+                    callee = names[node.func.id].py_func
+                    calls.add(f'{callee.__module__}:{callee.__qualname__}')
+    return found
+
+
 def _hinted(method: str, path: Path = HINTS) -> list:
     """Return ``method``'s entries of the hints file, in order; [] if it cannot be read."""
     try:
@@ -217,9 +242,10 @@ def precompile(method: str, path: Path = HINTS) -> bool:
     """
     Compile ``method``'s hinted kernels on every core when numba's cache lacks them.
 
-    Returns whether child processes compiled: False on a warm cache (the first hinted
-    kernel loads from it), on one core, or without hints.  Children that fail or die
-    only leave their kernels to the caller's warm-up.
+    Returns whether child processes compiled: False on a warm cache (the cheapest hinted
+    kernel loads from it), on one core, or without hints.  A kernel goes to a child once
+    the hinted kernels its source calls are compiled, so that no child compiles them
+    again.  Children that fail or die only leave their kernels to the caller's warm-up.
     """
     entries = _hinted(method, path)
     processes = min(compile_processes(), len(entries) - 1)
@@ -235,24 +261,52 @@ def precompile(method: str, path: Path = HINTS) -> bool:
         return False
     _LOGGER.info('compiling the kernels of %s on %d processes (an empty numba cache: a '
                  'fresh install or an upgrade; once only)', method, processes)
-    tasks = queue.Queue()
-    for index in range(len(entries)):
-        if index != probe:
-            tasks.put(index)
+    callees = _callees()
+    pending = [index for index in range(len(entries)) if index != probe]
+    hinted = {entry['kernel'] for entry in entries}
+    done = {entries[probe]['kernel']}
+    running = set()
+    ready = threading.Condition()
     command = [sys.executable, '-m', __name__, method, str(path)]
     children = []
+
+    def take():
+        # The first pending kernel whose hinted callees are all compiled; while none is,
+        # wait for a running one (an idle child would compile those callees twice).
+        with ready:
+            while pending:
+                for at, index in enumerate(pending):
+                    kernel = entries[index]['kernel']
+                    if (callees.get(kernel, set()) & hinted) - {kernel} <= done:
+                        running.add(kernel)
+                        return pending.pop(at)
+                if not running:
+                    running.add(entries[pending[0]]['kernel'])
+                    return pending.pop(0)
+                ready.wait()
+            return None
+
+    def finish(index):
+        with ready:
+            kernel = entries[index]['kernel']
+            running.discard(kernel)
+            done.add(kernel)
+            ready.notify_all()
 
     def feed(child):
         # One task at a time: the child answers each index once it is in the cache.
         try:
             while True:
-                try:
-                    index = tasks.get_nowait()
-                except queue.Empty:
+                index = take()
+                if index is None:
                     return
-                child.stdin.write(f'{index}\n')
-                child.stdin.flush()
-                if not child.stdout.readline():
+                try:
+                    child.stdin.write(f'{index}\n')
+                    child.stdin.flush()
+                    answered = bool(child.stdout.readline())
+                finally:
+                    finish(index)
+                if not answered:
                     return
         except OSError:
             return
