@@ -32,9 +32,8 @@ On an empty cache (a fresh install, an upgrade) the kernels compile on every cor
 ``kernels.json``, shipped beside this module, lists each method's kernel signatures in the
 order a cold warm-up finished them (callees before callers), and child processes compile
 them into numba's cache, each kernel after the kernels its source calls, which the warm-up
-then loads.  ``benchmarks/compile.py
---write-hints`` writes the file; a child that fails only leaves its kernels to the
-warm-up.
+then loads.  ``benchmarks/compile.py --write-hints`` writes the file; a child that fails
+only leaves its kernels to the warm-up.
 """
 
 import ast
@@ -71,12 +70,16 @@ def record_dir() -> Path:
     return Path(base) / 'wism_planner'
 
 
+def _package_modules() -> list:
+    """Return (name, module) of this package's loaded modules."""
+    return [(name, module) for name, module in list(sys.modules.items())
+            if module is not None and name.startswith(_PACKAGE + '.')]
+
+
 def _dispatchers() -> dict:
     """Return this package's loaded kernels by 'module:name'."""
     found = {}
-    for module_name, module in list(sys.modules.items()):
-        if module is None or not module_name.startswith(_PACKAGE + '.'):
-            continue
+    for module_name, module in _package_modules():
         for name, value in list(vars(module).items()):
             if isinstance(value, CPUDispatcher) and value.py_func.__module__ == module_name:
                 found[f'{module_name}:{name}'] = value
@@ -196,9 +199,7 @@ def compile_processes() -> int:
 def _callees() -> dict:
     """Return, per package kernel 'module:name', the package kernels its source calls."""
     found = {}
-    for module_name, module in list(sys.modules.items()):
-        if module is None or not module_name.startswith(_PACKAGE + '.'):
-            continue
+    for module_name, module in _package_modules():
         names = vars(module)
         try:
             tree = ast.parse(Path(module.__file__).read_text())
@@ -262,35 +263,37 @@ def precompile(method: str, path: Path = HINTS) -> bool:
     _LOGGER.info('compiling the kernels of %s on %d processes (an empty numba cache: a '
                  'fresh install or an upgrade; once only)', method, processes)
     callees = _callees()
-    pending = [index for index in range(len(entries)) if index != probe]
     hinted = {entry['kernel'] for entry in entries}
+    # What each kernel waits for: the hinted kernels its source calls, itself left out.
+    waits = [(callees.get(entry['kernel'], set()) & hinted) - {entry['kernel']}
+             for entry in entries]
+    pending = [index for index in range(len(entries)) if index != probe]
     done = {entries[probe]['kernel']}
-    running = set()
+    running = 0
     ready = threading.Condition()
     command = [sys.executable, '-m', __name__, method, str(path)]
     children = []
 
     def take():
         # The first pending kernel whose hinted callees are all compiled; while none is,
-        # wait for a running one (an idle child would compile those callees twice).
+        # wait for a running one (an idle child would compile those callees twice), and
+        # with none running, the first pending one.
+        nonlocal running
         with ready:
             while pending:
-                for at, index in enumerate(pending):
-                    kernel = entries[index]['kernel']
-                    if (callees.get(kernel, set()) & hinted) - {kernel} <= done:
-                        running.add(kernel)
-                        return pending.pop(at)
-                if not running:
-                    running.add(entries[pending[0]]['kernel'])
-                    return pending.pop(0)
+                at = next((at for at, index in enumerate(pending) if waits[index] <= done),
+                          None if running else 0)
+                if at is not None:
+                    running += 1
+                    return pending.pop(at)
                 ready.wait()
             return None
 
     def finish(index):
+        nonlocal running
         with ready:
-            kernel = entries[index]['kernel']
-            running.discard(kernel)
-            done.add(kernel)
+            running -= 1
+            done.add(entries[index]['kernel'])
             ready.notify_all()
 
     def feed(child):
