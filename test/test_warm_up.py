@@ -40,7 +40,8 @@ from wism_planner.solver import METHODS
 
 # Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
 # whose compiled signatures changed in between (numba's dispatchers keep the record),
-# whether the warm-up compiled any kernel and whether it loaded the warm-up record.
+# whether the warm-up compiled any kernel, whether it loaded the warm-up record, and the
+# signatures held at the end.
 _BATTERY = r"""
 import importlib, json, logging, pkgutil, sys
 import numba, numpy as np
@@ -59,12 +60,14 @@ logger.setLevel(logging.DEBUG)
 logger.addHandler(Messages())
 
 def signatures():
+    # Each package kernel's compiled signatures (argument types' reprs), by 'module:name'.
     out = {}
     for info in pkgutil.iter_modules(wism_planner.__path__):
         module = importlib.import_module('wism_planner.' + info.name)
-        for name, value in vars(module).items():
+        for value in vars(module).values():
             if isinstance(value, numba.core.registry.CPUDispatcher):
-                out[info.name + '.' + name] = len(value.signatures)
+                name = value.py_func.__module__ + ':' + value.py_func.__qualname__
+                out[name] = [[repr(t) for t in signature] for signature in value.signatures]
     return out
 
 method = sys.argv[1]
@@ -88,15 +91,9 @@ for n in (1, 2, 3, 5, 8, 9, 40):
     if method == 'awism-ea' and n > 1:
         plan_tour(points[1:], time_limit=0.05, initial=tour)
 after = signatures()
-held = {}
-for module in list(sys.modules.values()):
-    for value in list(vars(module).values()) if module else ():
-        if isinstance(value, numba.core.registry.CPUDispatcher) and value.signatures:
-            name = value.py_func.__module__ + ':' + value.py_func.__qualname__
-            held[name] = [[repr(t) for t in signature] for signature in value.signatures]
 print(json.dumps({'changed': {k: [before.get(k), v] for k, v in after.items()
                               if before.get(k) != v},
-                  'compiled': compiled, 'recorded': recorded, 'held': held}))
+                  'compiled': compiled, 'recorded': recorded, 'held': after}))
 """
 
 
@@ -158,8 +155,7 @@ def test_the_shipped_hints_hold_every_signature_a_method_reaches(method, warm_up
               for entry in kernel_cache._hinted(method)
               for signature in entry['signatures']}
     held = {(kernel, tuple(signature)) for run in runs
-            for kernel, signatures in run['held'].items() if kernel.startswith('wism_planner.')
-            for signature in signatures}
+            for kernel, signatures in run['held'].items() for signature in signatures}
     assert held and held <= hinted, sorted(held - hinted)
 
 
@@ -219,7 +215,8 @@ def test_no_kernel_passes_a_literal_to_another():
     A constant passed from one kernel to another makes numba compile the callee again.
 
     numba types a constant (or a module-level int or bool) as a Literal and specialises
-    the callee, and all it calls, on its value (its "Notes on Literal Types"); the same
+    the callee, and all it calls, on its value (its "Notes on Literal Types"; a
+    module-level array is a read-only constant, another signature); the same
     callee called from Python, or with a variable, compiles once more: before this
     check, 11 such calls cost 12 s of awism-ea's and 7 s of wiris-ea's cold start
     (benchmarks/compile.py).  ``bool(False)``, ``int(0)`` pass a run-time value.
