@@ -268,21 +268,21 @@ def test_bad_input_is_logged_and_the_node_keeps_planning(ros):
     duplicated = TARGETS + [TARGETS[2]]
     probe.publish(duplicated)
     _, path, waypoints = probe.next_path(1)
-    assert probe.messages(Log.WARN, 'duplicates target 2')
+    assert probe.spin_until(lambda: probe.messages(Log.WARN, 'duplicates target 2'), 5.0)
     assert len(waypoints.poses) == len(duplicated)
     assert_path_through(path, waypoints, duplicated, 'map')
     # Too many targets for the budget: a warning and still a tour, within the budget.
     crowd = random_instance(400, 1.0, seed=2)
     t_published = probe.publish(crowd)
     t_path, path, waypoints = probe.next_path(2)
-    assert probe.messages(Log.WARN, 'tight budget')
+    assert probe.spin_until(lambda: probe.messages(Log.WARN, 'tight budget'), 5.0)
     assert_path_through(path, waypoints, crowd, 'map')
     assert t_path - t_published < 0.5 + 5.0
     # Targets a million metres apart: the path is capped at max_path_poses, with a warning.
     far = random_instance(30, 1.0, seed=3) * 2e5
     probe.publish(far)
     _, path, waypoints = probe.next_path(3)
-    assert probe.messages(Log.WARN, 'max_path_poses')
+    assert probe.spin_until(lambda: probe.messages(Log.WARN, 'max_path_poses'), 5.0)
     assert len(path.poses) <= planner.get_parameter('max_path_poses').value
     assert_path_through(path, waypoints, far, 'map')
     # And the node goes on: a plain set is planned.
@@ -321,7 +321,9 @@ def test_a_new_set_preempts_and_a_parameter_change_applies_to_the_next_run(ros):
     t_path, path, waypoints = probe.next_path(1)
     assert t_path - t_published < 0.5 + 1.0
     assert_path_through(path, waypoints, TARGETS, 'map')
-    assert probe.messages(Log.INFO, 'cancelled')
+    assert probe.spin_until(lambda: probe.messages(Log.INFO, 'cancelled'), 5.0)
+    assert probe.spin_until(lambda: probe.messages(Log.INFO, f'planning {len(TARGETS)} targets'),
+                            5.0)
     assert probe.messages(Log.INFO, f'planning {len(TARGETS)} targets')[0].count(
         'time_limit 0.5 s') == 1
     # The preempted set never comes.
