@@ -51,7 +51,8 @@ setup(
     extras_require={
         'ros': ROS,
         'test': ROS + RAY + [
-            'pytest>=7', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6', 'rosbags>=0.10.8', 'pyyaml',
+            'pytest>=7', 'pytest-xdist>=3', 'hypothesis>=6', 'ompl>=1.7', 'ruff>=0.6',
+            'rosbags>=0.10.8', 'pyyaml',
             # The linters `colcon test` runs, with the flake8 plugins ament's configuration uses.
             'ament-lint-flake8', 'ament-lint-pep257', 'flake8-quotes', 'flake8-import-order',
             'flake8-docstrings', 'flake8-builtins', 'flake8-comprehensions',

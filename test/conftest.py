@@ -15,6 +15,9 @@
 
 """Instances every layer is tested on: the hard geometry outside the paper's box."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -37,3 +40,15 @@ HARD_INSTANCES = {
 def hard_instance(request) -> np.ndarray:
     """Each of :data:`HARD_INSTANCES` in turn (the test id names it)."""
     return HARD_INSTANCES[request.param]()
+
+
+def pytest_configure(config):
+    """
+    Under pytest-xdist, warm every method up once, before the workers start.
+
+    Each worker would otherwise compile what its first plans need: on an empty numba cache
+    (CI) the workers would compile the same kernels side by side, each on every core.
+    """
+    if getattr(config.option, 'numprocesses', None) and not hasattr(config, 'workerinput'):
+        subprocess.run([sys.executable, '-c', 'from wism_planner.solver import METHODS, warm_up\n'
+                        'for method in METHODS:\n    warm_up(method)'], check=True, timeout=1800)

@@ -162,7 +162,15 @@ def planned_warnings(message: str) -> int:
 
 
 def private_domain_id() -> int:
-    """Return a ROS domain id of this process's own (1..100), away from the default 0."""
+    """
+    Return a ROS domain id of this process's own, away from the default 0.
+
+    Under pytest-xdist each worker gets its own (101..); a plain run takes one from its pid
+    (1..100).
+    """
+    worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+    if worker.startswith('gw'):
+        return 101 + int(worker[2:]) % 100
     return 1 + os.getpid() % 100
 
 

@@ -38,6 +38,10 @@ import wism_planner
 from wism_planner import dubins_length, kernel_cache
 from wism_planner.solver import METHODS
 
+# Under pytest-xdist (--dist loadgroup) one worker runs the whole module, so that the
+# warm-up runs below, every method's, happen once.
+pytestmark = pytest.mark.xdist_group('warm_up')
+
 # Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
 # whose compiled signatures changed in between (numba's dispatchers keep the record),
 # whether the warm-up compiled any kernel, whether it loaded the warm-up record, and the
