@@ -13,7 +13,12 @@
 # limitations under the License.
 
 
-"""Instances every layer is tested on: the hard geometry outside the paper's box."""
+"""
+Instances every layer is tested on: the hard geometry outside the paper's box.
+
+Run as a script (``python test/conftest.py``), it warms every method up: what a run of
+the suite on every core does first (:func:`pytest_configure`).
+"""
 
 import subprocess
 import sys
@@ -50,5 +55,10 @@ def pytest_configure(config):
     (CI) the workers would compile the same kernels side by side, each on every core.
     """
     if getattr(config.option, 'numprocesses', None) and not hasattr(config, 'workerinput'):
-        subprocess.run([sys.executable, '-c', 'from wism_planner.solver import METHODS, warm_up\n'
-                        'for method in METHODS:\n    warm_up(method)'], check=True, timeout=1800)
+        subprocess.run([sys.executable, __file__], check=True, timeout=1800)
+
+
+if __name__ == '__main__':
+    from wism_planner.solver import METHODS, warm_up
+    for method in METHODS:
+        warm_up(method)
