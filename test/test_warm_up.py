@@ -237,11 +237,11 @@ _PRECOMPILE = r"""
 import json, sys
 from pathlib import Path
 from wism_planner import kernel_cache
-hints = Path(sys.argv[1])
-compiled = kernel_cache.precompile('awism-ea', hints)
-again = kernel_cache.precompile('awism-ea', hints)
+hints, method = Path(sys.argv[1]), sys.argv[2]
+compiled = kernel_cache.precompile(method, hints)
+again = kernel_cache.precompile(method, hints)
 here = []
-for entry in kernel_cache._hinted('awism-ea', hints):
+for entry in kernel_cache._hinted(method, hints):
     try:
         here.append(kernel_cache._compile_entry(entry))
     except AttributeError:
@@ -250,13 +250,13 @@ print(json.dumps({'compiled': compiled, 'again': again, 'here': here}))
 """
 
 
-def _precompile_run(hints, tmp_path, processes='2'):
-    """Run _PRECOMPILE on an empty cache in tmp_path; return its report."""
+def _precompile_run(hints, tmp_path, processes='2', method='awism-ea', script=_PRECOMPILE):
+    """Run ``script`` (_PRECOMPILE) on tmp_path's cache, empty at first; return its report."""
     cache = tmp_path / 'cache'
     cache.mkdir(exist_ok=True)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), WISM_PLANNER_CACHE_DIR=str(cache),
                WISM_PLANNER_COMPILE_PROCESSES=processes)
-    result = subprocess.run([sys.executable, '-c', _PRECOMPILE, str(hints)], env=env,
+    result = subprocess.run([sys.executable, '-c', script, str(hints), method], env=env,
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout.strip().splitlines()[-1])
@@ -281,6 +281,35 @@ def test_children_compile_what_an_empty_cache_lacks(tmp_path):
     report = _precompile_run(_small_hints(tmp_path), tmp_path)
     assert report['compiled'] is True and report['again'] is False
     # One entry is the probe, compiled here before; the children compiled the rest.
+    assert report['here'] == [0, 0, 0, 0], report
+
+
+# Compiles, in this process alone, the hints shared with another method than argv[2].
+_WARM_SHARED = r"""
+import json, sys
+from pathlib import Path
+from wism_planner import kernel_cache
+hints, method = Path(sys.argv[1]), sys.argv[2]
+shared = [entry for entry in kernel_cache._hinted(method, hints) if len(entry['methods']) > 1]
+print(json.dumps([kernel_cache._compile_entry(entry) for entry in shared]))
+"""
+
+
+def test_a_cache_that_another_method_warmed_compiles_on_the_children_too(tmp_path):
+    """
+    The cache holds the kernels a method shares, not its own: children compile those.
+
+    Before, the cheapest (shared) kernel loaded and the rest compiled in the warm-up.
+    """
+    entries = [entry for entry in kernel_cache._hinted('awism-ea') if entry['seconds'] < 0.5]
+    shared = [dict(entry, methods=['other', 'mine'], seconds=0.01) for entry in entries[:2]]
+    own = [dict(entry, methods=['mine'], seconds=0.1) for entry in entries[2:4]]
+    path = tmp_path / 'kernels.json'
+    path.write_text(json.dumps({'kernels': [*shared, *own]}))
+    assert sum(_precompile_run(path, tmp_path, method='mine', script=_WARM_SHARED)) > 0
+    report = _precompile_run(path, tmp_path, method='mine')
+    assert report['compiled'] is True and report['again'] is False
+    # The shared kernels load, one own kernel probes, the children compile the other.
     assert report['here'] == [0, 0, 0, 0], report
 
 

@@ -28,7 +28,8 @@ The records go to ``WISM_PLANNER_CACHE_DIR``, else ``NUMBA_CACHE_DIR``, else
 ``~/.cache/wism_planner`` (``$XDG_CACHE_HOME``).  A directory that cannot be written
 only costs the saving.
 
-On an empty cache (a fresh install, an upgrade) the kernels compile on every core first:
+On an empty cache (a fresh install, an upgrade), or one that another method warmed, the
+kernels compile on every core first:
 ``kernels.json``, shipped beside this module, lists each method's kernel signatures in the
 order a cold warm-up finished them (callees before callers), and child processes compile
 them into numba's cache, each kernel after the kernels its source calls, which the warm-up
@@ -239,36 +240,55 @@ def _compile_entry(entry: dict) -> int:
     return sum(kernel.stats.cache_misses.values()) - before
 
 
+def _probes(entries: list) -> list:
+    """
+    Return the indices of the entries that probe the cache, in turn.
+
+    The cheapest kernel first (an empty cache misses it at little cost), then the cheapest
+    of those fewest methods share: a cache warmed by another method holds the shared
+    kernels, not this method's own.
+    """
+    cheapest = min(range(len(entries)), key=lambda index: entries[index]['seconds'])
+    own = min(range(len(entries)), key=lambda index: (len(entries[index]['methods']),
+                                                      entries[index]['seconds']))
+    return [cheapest] if own == cheapest else [cheapest, own]
+
+
 def precompile(method: str, path: Path = HINTS) -> bool:
     """
     Compile ``method``'s hinted kernels on every core when numba's cache lacks them.
 
-    Returns whether child processes compiled: False on a warm cache (the cheapest hinted
-    kernel loads from it), on one core, or without hints.  A kernel goes to a child once
-    the hinted kernels its source calls are compiled, so that no child compiles them
-    again.  Children that fail or die only leave their kernels to the caller's warm-up.
+    Returns whether child processes compiled: False on a warm cache (the probes load
+    from it: the cheapest hinted kernel, and the cheapest of those fewest other methods
+    share), on one core, or without hints.  A kernel goes to a child once the hinted
+    kernels its source calls are compiled, so that no child compiles them again; a
+    kernel in the cache only loads there.  Children that fail or die only leave their
+    kernels to the caller's warm-up.
     """
     entries = _hinted(method, path)
     processes = min(compile_processes(), len(entries) - 1)
     if processes < 2:
         return False
-    # The cheapest kernel probes the cache: loaded, the cache is warm.
-    probe = min(range(len(entries)), key=lambda index: entries[index]['seconds'])
+    probed = []
     try:
-        if not _compile_entry(entries[probe]):
+        for probe in _probes(entries):
+            probed.append(probe)
+            if _compile_entry(entries[probe]):
+                break
+        else:
             return False
     except Exception as error:  # noqa: B902 - stale hints only cost the speed-up
         _LOGGER.debug('kernel hints %s not used: %r', path, error)
         return False
-    _LOGGER.info('compiling the kernels of %s on %d processes (an empty numba cache: a '
-                 'fresh install or an upgrade; once only)', method, processes)
+    _LOGGER.info('compiling the kernels of %s on %d processes (the numba cache lacks them: '
+                 'a fresh install, an upgrade or a first use; once only)', method, processes)
     callees = _callees()
     hinted = {entry['kernel'] for entry in entries}
     # What each kernel waits for: the hinted kernels its source calls, itself left out.
     waits = [(callees.get(entry['kernel'], set()) & hinted) - {entry['kernel']}
              for entry in entries]
-    pending = [index for index in range(len(entries)) if index != probe]
-    done = {entries[probe]['kernel']}
+    pending = [index for index in range(len(entries)) if index not in probed]
+    done = {entries[probe]['kernel'] for probe in probed}
     running = 0
     ready = threading.Condition()
     command = [sys.executable, '-m', __name__, method, str(path)]
