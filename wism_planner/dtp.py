@@ -164,7 +164,8 @@ def clamp_headings(headings, bounds):
 def free_intervals(n):
     """Return (n, 2) heading intervals (low, width) that leave every heading free."""
     bounds = np.zeros((n, 2))
-    bounds[:, 1] = TWO_PI
+    for i in range(n):
+        bounds[i, 1] = TWO_PI
     return bounds
 
 
@@ -180,10 +181,12 @@ def _new_state(n, closed, bounds):
     counts = np.ones(n, dtype=np.int64)
     starts = np.zeros((n, _INITIAL_ROWS))
     widths = np.zeros((n, _INITIAL_ROWS))
-    starts[:, 0] = bounds[:, 0]
-    widths[:, 0] = bounds[:, 1]
     dirty = np.zeros((n, _INITIAL_ROWS), dtype=np.bool_)
-    dirty[:, 0] = True
+    # Element by element: a slice assignment compiles numba's broadcasting (cold start).
+    for i in range(n):
+        starts[i, 0] = bounds[i, 0]
+        widths[i, 0] = bounds[i, 1]
+        dirty[i, 0] = True
     offsets = _block_offsets(rows, closed)
     return (starts, widths, dirty, counts, rows, offsets, np.zeros(offsets[-1]),
             np.zeros(n, dtype=np.int64))
@@ -214,9 +217,11 @@ def _grown(starts, widths, dirty, counts, rows, offsets, edges, closed):
         new_starts = np.zeros((n, cap))
         new_widths = np.zeros((n, cap))
         new_dirty = np.zeros((n, cap), dtype=np.bool_)
-        new_starts[:, :room] = starts
-        new_widths[:, :room] = widths
-        new_dirty[:, :room] = dirty
+        for i in range(n):
+            for j in range(room):
+                new_starts[i, j] = starts[i, j]
+                new_widths[i, j] = widths[i, j]
+                new_dirty[i, j] = dirty[i, j]
         starts, widths, dirty = new_starts, new_widths, new_dirty
     return starts, widths, dirty, new_rows, new_offsets, edges
 

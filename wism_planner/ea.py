@@ -184,18 +184,24 @@ def _select(population, fitness, offspring, offspring_fitness, elite_size, best,
     Returns True when the best improved.
     """
     improved = False
+    n = best.shape[0]
+    # Rows are copied element by element: a row assignment compiles numba's broadcasting
+    # (cold start).
     for c in range(offspring.shape[0]):
         if offspring_fitness[c] < best_value[0]:
             best_value[0] = offspring_fitness[c]
-            best[:] = offspring[c]
+            for i in range(n):
+                best[i] = offspring[c, i]
             improved = True
     order = np.argsort(offspring_fitness, kind='mergesort')
     size = population.shape[0]
     for k in range(elite_size):
-        population[k] = best
+        for i in range(n):
+            population[k, i] = best[i]
         fitness[k] = best_value[0]
     for k in range(size - elite_size):
-        population[elite_size + k] = offspring[order[k]]
+        for i in range(n):
+            population[elite_size + k, i] = offspring[order[k], i]
         fitness[elite_size + k] = offspring_fitness[order[k]]
     return improved
 

@@ -257,6 +257,13 @@ def _oriented_leg(pts, a, ha, b, hb, direction):
     return _leg(pts, a, ha, b, hb) if direction == 1 else _leg(pts, b, hb, a, ha)
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
+def _set_ends(touched, ends):
+    """Write a move's six ends (a tuple) to ``touched``, element by element (cold start)."""
+    for k in range(6):
+        touched[k] = ends[k]
+
+
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
     """
@@ -287,7 +294,7 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
                     _reverse(tour, pos, head, (i + 1) % n, j, fixed)
                 else:
                     _reverse(tour, pos, head, j, (i - 1) % n, fixed)
-                touched[:] = np.array([a, b, c, d, a, c])
+                _set_ends(touched, (a, b, c, d, a, c))
                 return True
     return False
 
@@ -341,7 +348,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
                         # Run-time arguments: literals would compile _move_segment again.
                         _move_segment(tour, pos, first, length, c, bool(False), scratch)
                         head[s0] = h
-                        touched[:] = np.array([p, q, s0, s0, c, cn])
+                        _set_ends(touched, (p, q, s0, s0, c, cn))
                         return True
                     continue
                 keep = _leg(pts, c, head[c], s0, head[s0]) + \
@@ -355,7 +362,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
                             t = tour[(first + k) % n]
                             head[t] = _mod2pi(head[t] + PI)
                     _move_segment(tour, pos, first, length, c, flip, scratch)
-                    touched[:] = np.array([p, q, s0, s1, c, cn])
+                    _set_ends(touched, (p, q, s0, s1, c, cn))
                     return True
     return False
 
@@ -458,10 +465,13 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
     for _ in range(kicks):
         stuck = stale[0] >= _STALE_KICKS_PER_TARGET * n
         window = min(_STALE_KICK_WINDOW if stuck else _KICK_WINDOW, n - 1)
-        saved_tour[:] = tour
-        saved_head[:] = head
+        # Element by element, as below: array assignments compile numba's broadcasting and
+        # its shape errors (cold start).
+        for i in range(n):
+            saved_tour[i] = tour[i]
+            saved_head[i] = head[i]
+            active[i] = False
         start, u, v = _double_bridge(tour, pos, state, window, scratch)
-        active[:] = False
         # The ends of the three new legs.
         for k in (0, 1, v - u, v - u + 1, v, v + 1):
             t = tour[(start + k) % n]
@@ -475,17 +485,18 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
         stale[0] += 1
         if cost < best_cost - _EPS:
             best_cost = cost
-            best_tour[:] = tour
-            best_head[:] = head
+            for i in range(n):
+                best_tour[i] = tour[i]
+                best_head[i] = head[i]
             kept += 1
             stale[0] = 0
         slack = _ACCEPT_LONGER if stale[0] >= _STALE_KICKS_PER_TARGET * n else 0.0
         if cost < current * (1.0 + slack) - _EPS:
             current = cost
         else:
-            tour[:] = saved_tour
-            head[:] = saved_head
             for i in range(n):
+                tour[i] = saved_tour[i]
+                head[i] = saved_head[i]
                 pos[tour[i]] = i
     return best_cost, current, kept
 
