@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from wism_planner.dubins import dubins_length, dubins_lengths
-from wism_planner.intervals import dip_length
+from wism_planner.intervals import dip_length, reach_length
 
 TWO_PI = 2 * math.pi
 
@@ -52,6 +52,28 @@ def test_dip_is_a_tight_lower_bound(seed):
         reference = grid_minimum(p1, i1, p2, i2, r)
         assert length <= reference + 1e-9 * reference
         assert (reference - length) / reference <= 1e-4
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_reach_length_is_the_shortest_path_to_a_point(seed):
+    """
+    The length to a point at any heading: the minimum over 4096 arrival headings.
+
+    Points near the start (inside its turning circles, coincident) included.
+    """
+    rng = np.random.default_rng(seed)
+    arrivals = np.linspace(0.0, TWO_PI, 4096, endpoint=False)
+    for _ in range(60):
+        p1 = rng.normal(size=2)
+        p2 = p1 + rng.normal(size=2) * rng.choice([0.01, 0.5, 1.5, 4.0])
+        h = rng.uniform(-7, 7)
+        starts = np.tile((*p1, h), (arrivals.size, 1))
+        ends = np.column_stack([np.full(arrivals.size, p2[0]), np.full(arrivals.size, p2[1]),
+                                arrivals])
+        reference = dubins_lengths(starts, ends, 1.0).min()
+        length = reach_length(p1[0], p1[1], h, p2[0], p2[1])
+        assert length <= reference + 1e-9
+        assert reference - length <= 1e-5 * max(reference, 1.0)
 
 
 @pytest.mark.parametrize('seed', range(2))

@@ -21,8 +21,10 @@ by the Dubins lengths of the legs it changes.  Driven backwards, a Dubins path i
 forward path between the same points with both headings turned by pi, so
 ``L((a, ha), (b, hb)) = L((b, hb + pi), (a, ha + pi))``: reversing a stretch of the
 tour and turning its headings by pi changes only the two legs at its ends (2-opt).
-Or-opt moves a stretch of up to 30 targets between two others, either way round (a
-single target gets its best sampled heading for the new place); a heading move
+Or-opt moves a stretch of up to 30 targets that starts or ends at a target to beside
+one of its candidates, either way round (a single target gets its best sampled heading
+for the new place); chords, and the shortest paths to a point, bound a move's legs
+before they are computed.  A heading move
 re-optimises one heading against its two legs.  The first descent moves stretches of
 up to 3 targets only, then it goes on with the long ones.  Don't-look bits restart only the
 targets around an accepted move.  Iterated local search kicks the local optimum by a
@@ -43,6 +45,7 @@ from .dtp import DTPSolution, solve_dtp
 from .dubins import _mod2pi, _sincos, chord_frame, chord_length, dubins_length_kernel
 from .etsp import (_dist, _move_segment, insertion_successor, neighbour_lists, next_active,
                    reverse_stretch, start_at_zero)
+from .intervals import reach_length
 
 # Nearest neighbours per target tried as new adjacencies: about as many as lie within
 # _NEIGHBOUR_RADIUS turning radii, between the two bounds.  Where targets are dense the
@@ -300,61 +303,113 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_segment):
+def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_segment, legs):
     """
-    Apply the first improving move of a stretch of 1 to ``max_segment`` targets from a.
+    Apply the first improving move of a stretch of 1 to ``max_segment`` targets at a.
 
-    The stretch goes between a neighbour c of one of its ends and c's successor,
-    either way round; a single target takes its best sampled heading there.
+    The stretch starts or ends at a and goes between a neighbour c of a and c's
+    successor, either way round; a single target takes its best sampled heading there.
     ``touched`` receives the targets whose legs changed (6 of them).  A stretch that
-    holds ``fixed`` (-1: none) stays where it is.
+    holds ``fixed`` (-1: none) stays where it is.  ``legs`` (a row per neighbour, 5
+    columns) keeps the legs at a's end, which every stretch shares.
+
+    Each candidate is bounded before its legs are computed: legs are no shorter than
+    their chords (nor, for a single target, than the shortest paths to and from its
+    point); a leg that every stretch or every candidate shares is computed once.
     """
     n = tour.shape[0]
-    first = pos[a]
+    ia = pos[a]
+    ha = head[a]
+    for m in range(neighbours.shape[1]):
+        legs[m, 0] = -1.0
+    # The tour's legs into a and out of it: the removed legs at a's end of every stretch.
+    into_a = _leg(pts, tour[(ia - 1) % n], head[tour[(ia - 1) % n]], a, ha)
+    out_of_a = _leg(pts, a, ha, tour[(ia + 1) % n], head[tour[(ia + 1) % n]])
     for length in range(1, max_segment + 1):
         if length > n - 3:
             break
-        if fixed >= 0 and (pos[fixed] - first) % n < length:
-            break
-        last = (first + length - 1) % n
-        p = tour[(first - 1) % n]
-        q = tour[(last + 1) % n]
-        s0 = tour[first]
-        s1 = tour[last]
-        removal = _leg(pts, p, head[p], s0, head[s0]) + _leg(pts, s1, head[s1], q, head[q]) - \
-            _leg(pts, p, head[p], q, head[q])
-        if removal <= _EPS:
-            continue
-        for end in range(1 if length == 1 else 2):
-            e = s0 if end == 0 else s1
+        for side in range(1 if length == 1 else 2):
+            # Side 0: the stretch starts at a; side 1: it ends there.  o is its other end.
+            first = ia if side == 0 else (ia - length + 1) % n
+            if fixed >= 0 and (pos[fixed] - first) % n < length:
+                continue
+            last = (first + length - 1) % n
+            p = tour[(first - 1) % n]
+            q = tour[(last + 1) % n]
+            s0 = tour[first]
+            s1 = tour[last]
+            o = s1 if side == 0 else s0
+            if side == 0:
+                removed = into_a + (out_of_a if length == 1 else
+                                    _leg(pts, s1, head[s1], q, head[q]))
+            else:
+                removed = out_of_a + _leg(pts, p, head[p], s0, head[s0])
+            # The gain of taking the stretch out, bounded by the chord that closes the gap
+            # until a candidate needs it exactly.
+            removal = removed - _dist(pts, p, q)
+            closed = False
+            if removal <= _EPS:
+                continue
             for m in range(neighbours.shape[1]):
-                c = neighbours[e, m]
+                c = neighbours[a, m]
                 cn = insertion_successor(tour, pos, c, first, length)
                 if cn < 0:
                     continue
-                base = _leg(pts, c, head[c], cn, head[cn])
-                # Legs are no shorter than their chords: a bound on the insertion's cost.
-                if length == 1:
-                    bound = _dist(pts, c, s0) + _dist(pts, s0, cn)
-                else:
-                    bound = min(_dist(pts, c, s0) + _dist(pts, s1, cn),
-                                _dist(pts, c, s1) + _dist(pts, s0, cn))
-                if bound - base >= removal:
+                if legs[m, 0] < 0.0:
+                    # c's successor is the same for every stretch it can take.
+                    legs[m, 0] = _leg(pts, c, head[c], cn, head[cn])
+                    legs[m, 1] = -1.0
+                base = legs[m, 0]
+                chords = min(_dist(pts, c, s0) + _dist(pts, s1, cn),
+                             _dist(pts, c, s1) + _dist(pts, s0, cn)) - base
+                if removal - chords <= _EPS:
                     continue
+                if not closed:
+                    removal = removed - _leg(pts, p, head[p], q, head[q])
+                    closed = True
+                    if removal - chords <= _EPS:
+                        continue
                 if length == 1:
-                    via = _via(pts, c, head[c], s0, cn, head[cn])
-                    cost, h = _place(pts, via, c, s0, cn, head[s0], _via_cost(via, head[s0]))
+                    if reach_length(pts[c, 0], pts[c, 1], head[c], pts[a, 0], pts[a, 1]) + \
+                            reach_length(pts[cn, 0], pts[cn, 1], head[cn] + PI, pts[a, 0],
+                                         pts[a, 1]) - base >= removal:
+                        continue
+                    via = _via(pts, c, head[c], a, cn, head[cn])
+                    cost, h = _place(pts, via, c, a, cn, ha, _via_cost(via, ha))
                     if removal - (cost - base) > _EPS:
                         # Run-time arguments: literals would compile _move_segment again.
                         _move_segment(tour, pos, first, length, c, bool(False), scratch)
-                        head[s0] = h
-                        _set_ends(touched, (p, q, s0, s0, c, cn))
+                        head[a] = h
+                        _set_ends(touched, (p, q, a, a, c, cn))
                         return True
                     continue
-                keep = _leg(pts, c, head[c], s0, head[s0]) + \
-                    _leg(pts, s1, head[s1], cn, head[cn]) - base
-                turn = _leg(pts, c, head[c], s1, head[s1] + PI) + \
-                    _leg(pts, s0, head[s0] + PI, cn, head[cn]) - base
+                if legs[m, 1] < 0.0:
+                    legs[m, 1] = _leg(pts, c, head[c], a, ha)
+                    legs[m, 2] = _leg(pts, a, ha + PI, cn, head[cn])
+                    legs[m, 3] = _leg(pts, a, ha, cn, head[cn])
+                    legs[m, 4] = _leg(pts, c, head[c], a, ha + PI)
+                # Kept in order (s0 after c) or turned (s1 after c): a's leg is known, the
+                # other end's is bounded by its chord before it is computed.
+                if side == 0:
+                    keep = legs[m, 1] - base
+                    turn = legs[m, 2] - base
+                    keep_chord = _dist(pts, o, cn)
+                    turn_chord = _dist(pts, c, o)
+                else:
+                    keep = legs[m, 3] - base
+                    turn = legs[m, 4] - base
+                    keep_chord = _dist(pts, c, o)
+                    turn_chord = _dist(pts, o, cn)
+                if removal - (keep + keep_chord) > _EPS:
+                    keep += _leg(pts, o, head[o], cn, head[cn]) if side == 0 else \
+                        _leg(pts, c, head[c], o, head[o])
+                else:
+                    keep = math.inf
+                if removal - (turn + turn_chord) > _EPS:
+                    turn += _leg(pts, c, head[c], o, head[o] + PI) if side == 0 else \
+                        _leg(pts, o, head[o] + PI, cn, head[cn])
+                else:
+                    turn = math.inf
                 if removal - min(keep, turn) > _EPS:
                     flip = turn < keep
                     if flip:
@@ -369,7 +424,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratch, touched,
-             moves, min_step, fixed, max_segment):
+             moves, min_step, fixed, max_segment, legs):
     """
     Apply improving moves from active targets; True once none is active.
 
@@ -386,7 +441,7 @@ def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratc
             return True
         if _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed) or \
                 _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed,
-                        max_segment):
+                        max_segment, legs):
             for t in touched:
                 _reheading(pts, tour, pos, head, t, min_step, fixed)
                 active[t] = True
@@ -451,7 +506,7 @@ def _double_bridge(tour, pos, state, window, scratch):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, best_cost,
              current, scratch, touched, saved_tour, saved_head, moves, best_tour, best_head,
-             stale, fixed):
+             stale, fixed, legs):
     """
     Kick and descend ``kicks`` times; returns (best cost, current cost, new bests).
 
@@ -479,7 +534,7 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
             active[t] = True
         # int(): the global as a literal would make numba compile _descend a second time.
         while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
-                           touched, moves, _SEARCH_STEP, fixed, int(_MAX_SEGMENT)):
+                           touched, moves, _SEARCH_STEP, fixed, int(_MAX_SEGMENT), legs):
             pass
         cost = _tour_cost(pts, tour, head)
         stale[0] += 1
@@ -552,6 +607,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     cursor = np.zeros(1, dtype=np.int64)
     scratch = np.empty(n, dtype=np.int64)
     touched = np.empty(6, dtype=np.int64)
+    legs = np.empty((neighbours.shape[1], 5))
     start_cost = _tour_cost(pts, tour, head)
     start_tour, start_head = tour.copy(), head.copy()
     moves = np.zeros(1, dtype=np.int64)
@@ -563,7 +619,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         swept_at = -1
         while not until.expired():
             if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS,
-                        scratch, touched, moves, min_step, fixed, max_segment):
+                        scratch, touched, moves, min_step, fixed, max_segment, legs):
                 # A target is left inactive when only a neighbour's heading moved a
                 # little: sweep all until one whole sweep makes no move.
                 if moves[0] == swept_at:
@@ -599,7 +655,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
             cost, current, more = _iterate(pts, tour, pos, head, neighbours, active, cursor,
                                            chunk, state, cost, current, scratch, touched,
                                            saved_tour, saved_head, moves, best_tour, best_head,
-                                           stale, fixed)
+                                           stale, fixed, legs)
             kept += more
             kicks += chunk
         tour, head = best_tour, best_head

@@ -107,6 +107,14 @@ def _bound_to_free(x1, y1, h, sh, ch, x2, y2, low_x, low_y, high_x, high_y, widt
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
+def reach_length(x1, y1, h, x2, y2):
+    """Shortest path (unit turning radius) from p1 at heading ``h`` to p2, any arrival."""
+    sh, ch = _sincos(h)
+    return _bound_to_free(x1, y1, h, sh, ch, x2, y2, 1.0, 0.0, 1.0, 0.0, 2.0 * math.pi,
+                          np.inf)[0]
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', fastmath=_FMA)
 def dip_kernel(x1, y1, a1, w1, x2, y2, a2, w2):
     """
     DIP at unit turning radius: returns (length, start heading, end heading).
