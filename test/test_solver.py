@@ -155,6 +155,38 @@ def test_cancellation_returns_promptly_with_the_best_so_far():
     assert sorted(tour.sequence) == list(range(100))
 
 
+@pytest.mark.parametrize('cancelled', [False, True], ids=['time_limit', 'cancelled'])
+def test_two_threads_leave_no_search_thread_behind(cancelled):
+    """
+    With threads=2 the local search's second trajectory ends with the plan.
+
+    Run to its limit, or cancelled once the local search on true lengths runs: the plan
+    ends in time, its tour is complete and no search thread outlives it.
+    """
+    points = random_instance(100, 10.0, seed=9)
+    warm_up()
+    cancel = threading.Event()
+    cancel_at = []
+
+    def on_progress(progress):
+        if cancelled and progress.phase == 'memetic' and not cancel_at:
+            cancel_at.append(time.perf_counter() + 0.2)
+            threading.Timer(0.2, cancel.set).start()
+
+    t0 = time.perf_counter()
+    tour = plan_tour(points, time_limit=3.0, seed=2, threads=2, on_progress=on_progress,
+                     should_stop=cancel.is_set)
+    end = time.perf_counter()
+    assert sorted(tour.sequence) == list(range(100))
+    assert not [t for t in threading.enumerate() if t.name == 'wism_local_search']
+    if cancelled:
+        assert cancel.is_set() and tour.stop_reason == 'cancelled'
+        assert end - cancel_at[0] < 1.0
+    else:
+        assert tour.stop_reason == 'time_limit'
+        assert end - t0 < 3.0 + 0.5
+
+
 def test_progress_reports_the_incumbent_true_length():
     """best_cost never rises, phases come in order, and it ends at the tour's true length."""
     points = random_instance(50, 1.0, seed=8)

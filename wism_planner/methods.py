@@ -915,17 +915,34 @@ class Run:
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
         counted = self.counted()
         descended = False
-        while not deadline.expired():
-            rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
-            solution, result = search_round(self.points, sequence, headings, self.r, rounds,
-                                            rng, timed=not counted, fixed=self.depot,
-                                            heading_intervals=self.proxy_intervals)
-            self.offer(sequence, solution.headings, solution.lower_bound)
-            self.offer(result.sequence, result.headings)
-            sequence, headings = result.sequence, result.headings
-            descended = descended or result.local_optimum
-            if counted:
-                break
+        helper = None
+        if not counted and self.params.memetic.threads > 1:
+            # A second trajectory from the same tour on the other core: the incumbent
+            # takes the shorter of the two.
+            helper = BackgroundSearch(self.points, self.r, sequence, headings,
+                                      tour_length(self.points, sequence, headings, self.r),
+                                      deadline.end, np.random.SeedSequence(seed).spawn(5)[4],
+                                      _MEMETIC_ROUND_SECONDS, fixed=self.depot,
+                                      heading_intervals=self.proxy_intervals)
+        try:
+            while not deadline.expired():
+                rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
+                solution, result = search_round(self.points, sequence, headings, self.r,
+                                                rounds, rng, timed=not counted,
+                                                fixed=self.depot,
+                                                heading_intervals=self.proxy_intervals)
+                self.offer(sequence, solution.headings, solution.lower_bound)
+                self.offer(result.sequence, result.headings)
+                sequence, headings = result.sequence, result.headings
+                descended = descended or result.local_optimum
+                if counted:
+                    break
+        finally:
+            if helper is not None:
+                helper.close()
+        tour = None if helper is None else helper.take()
+        if tour is not None:
+            self.offer(*tour)
         if descended:
             # A half-done descent is no better a pick than the EA's once the final IRIS
             # re-heads both (n = 2000, 10 s: C_r 0.635 from it, 0.50 from the EA's pick);

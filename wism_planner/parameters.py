@@ -100,7 +100,8 @@ class MemeticParameters:
         Interval(float, 0.0, 1.0))
     threads: int = option(
         1, "Threads of awism-ea's search: 2 also runs the local search on true lengths "
-        'beside the EA, on a second core (no gain measured at n = 100)', Interval(int, 1, 2))
+        'beside the EA and a second trajectory of it after the EA, on a second core',
+        Interval(int, 1, 2))
 
     def __post_init__(self):
         check_options(self)
