@@ -824,25 +824,16 @@ class Run:
             self.report('search')
 
         helper = None
-        if method == 'awism-ea' and timed and not paper_timing and \
-                self.params.memetic.threads > 1:
-            helper = BackgroundSearch(self.points, self.r, self.sequence, self.headings,
-                                      self.cost, ea_end, np.random.SeedSequence(seed).spawn(4)[3],
-                                      _MEMETIC_ROUND_SECONDS, fixed=self.depot,
-                                      heading_intervals=self.proxy_intervals)
-
-        def take_helper():
-            # The background search's newest tour, for the incumbent only: with e elite
-            # copies it would take the EA's population over.
-            tour = None if helper is None else helper.take()
-            if tour is not None:
-                self.offer(*tour)
+        if method == 'awism-ea' and timed and not paper_timing:
+            helper = self.background_search(self.sequence, self.headings, self.cost, ea_end,
+                                            np.random.SeedSequence(seed).spawn(4)[3])
 
         def between_chunks():
             # Runs between EA chunks: LKH's tour when it arrives (it joins the
-            # population), the background search's, and now and then the true length
-            # of the EA's best (quick IRIS headings) for the incumbent.
-            take_helper()
+            # population), the background search's (for the incumbent only: with e elite
+            # copies it would take the EA's population over), and now and then the true
+            # length of the EA's best (quick IRIS headings) for the incumbent.
+            self.take_background(helper)
             if self._lkh is not None:
                 tour = self.lkh_tour(wait=False)
                 if tour is not None:
@@ -871,7 +862,7 @@ class Run:
             close_fitness()
             if helper is not None:
                 helper.close()
-        take_helper()
+        self.take_background(helper)
         self.close()
         self.estimate, self.generations, self.evaluations = \
             result.estimate, result.generations, result.evaluations
@@ -894,6 +885,24 @@ class Run:
             if method == 'awism-ea' and not paper_timing:
                 self.memetic(seed, search_end)
 
+    def background_search(self, sequence, headings, cost, end, seed):
+        """
+        Start rounds of the local search from the tour on a second core until ``end``.
+
+        None unless ``threads`` is 2; the caller closes it.
+        """
+        if self.params.memetic.threads < 2:
+            return None
+        return BackgroundSearch(self.points, self.r, sequence, headings, cost, end, seed,
+                                _MEMETIC_ROUND_SECONDS, fixed=self.depot,
+                                heading_intervals=self.proxy_intervals)
+
+    def take_background(self, helper):
+        """Offer the background search's newest tour (if any) to the incumbent."""
+        tour = None if helper is None else helper.take()
+        if tour is not None:
+            self.offer(*tour)
+
     def memetic(self, seed, end):
         """
         Improve the search's pick on true lengths until ``end`` (awism-ea).
@@ -915,15 +924,11 @@ class Run:
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2])
         counted = self.counted()
         descended = False
-        helper = None
-        if not counted and self.params.memetic.threads > 1:
-            # A second trajectory from the same tour on the other core: the incumbent
-            # takes the shorter of the two.
-            helper = BackgroundSearch(self.points, self.r, sequence, headings,
-                                      tour_length(self.points, sequence, headings, self.r),
-                                      deadline.end, np.random.SeedSequence(seed).spawn(5)[4],
-                                      _MEMETIC_ROUND_SECONDS, fixed=self.depot,
-                                      heading_intervals=self.proxy_intervals)
+        # With two threads, a second trajectory from the same tour on the other core: the
+        # incumbent takes the shorter of the two.
+        helper = None if counted else self.background_search(
+            sequence, headings, tour_length(self.points, sequence, headings, self.r),
+            deadline.end, np.random.SeedSequence(seed).spawn(5)[4])
         try:
             while not deadline.expired():
                 rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
@@ -940,9 +945,7 @@ class Run:
         finally:
             if helper is not None:
                 helper.close()
-        tour = None if helper is None else helper.take()
-        if tour is not None:
-            self.offer(*tour)
+        self.take_background(helper)
         if descended:
             # A half-done descent is no better a pick than the EA's once the final IRIS
             # re-heads both (n = 2000, 10 s: C_r 0.635 from it, 0.50 from the EA's pick);
