@@ -329,3 +329,50 @@ def test_a_failing_child_or_one_process_costs_only_the_speed_up(tmp_path):
     missing.mkdir()
     report = _precompile_run(missing / 'kernels.json', missing)
     assert report == {'compiled': False, 'again': False, 'here': []}
+
+
+# A fresh process: bad plan_tour calls and a bad wism-plan command line; prints the
+# errors and how many signatures numba's dispatchers hold after them (loaded or compiled).
+_BAD_INPUT = r"""
+import json, numba, sys
+import numpy as np
+import wism_planner
+from wism_planner import plan_tour
+from wism_planner.cli import plan_main
+
+points = np.random.default_rng(0).uniform(0.0, 5.0, (12, 2))
+errors = []
+for keywords in ({'time_limit': -1.0}, {'time_limit': 1.0, 'method': 'no-such-method'},
+                 {'time_limit': 1.0, 'turning_radius': 0.0},
+                 {'time_limit': 1.0, 'start': (0.0, float('nan'), 0.0)},
+                 {'time_limit': 1.0, 'population_size': -5}):
+    try:
+        plan_tour(points, **keywords)
+    except ValueError as error:
+        errors.append(str(error))
+code = plan_main(['--random', '12', '--time-limit', '0', '--quiet'])
+held = sum(len(value.signatures) for module in list(sys.modules.values())
+           if (getattr(module, '__name__', '') or '').startswith('wism_planner')
+           for value in vars(module).values()
+           if isinstance(value, numba.core.registry.CPUDispatcher))
+print(json.dumps({'errors': errors, 'code': code, 'held': held}))
+"""
+
+
+def test_bad_input_is_refused_before_any_kernel_loads():
+    """
+    plan_tour and wism-plan check their arguments first: a cold start costs a bad call nothing.
+
+    Before, the first call warmed the method up (tens of seconds on an empty cache) and
+    only then said what was wrong.
+    """
+    result = subprocess.run([sys.executable, '-c', _BAD_INPUT], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    names = ['time_limit', 'method', 'turning_radius', 'start', 'population_size']
+    assert len(report['errors']) == len(names), report
+    for name, error in zip(names, report['errors']):
+        assert name in error, (name, error)
+    assert report['code'] == 2 and report['held'] == 0, report
+    assert 'time_limit' in result.stderr

@@ -403,6 +403,7 @@ def plan_main(argv=None) -> int:
     interrupt = _Interrupt()
     try:
         with interrupt.installed():
+            check_positive_number(args.time_limit, 'time_limit')
             check_plan_options(args.method, options=options)
             loaded = read_targets(args.targets, headings=True) if args.targets is not None \
                 else (_load_targets(args, _instance_seed(args)), None)

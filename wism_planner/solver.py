@@ -183,15 +183,18 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
         methods or options and invalid values (naming the argument: a start pose with
         NaN, an interval with a negative width, an unknown end).
     """
-    if method not in _WARM and not getattr(_WARMING, 'active', False) and method in METHODS:
-        # Before the clock: the kernels compile (or load from numba's cache) outside it.
-        _LOG.info('wism_planner: loading the kernels of %s before the first plan', method)
-        warm_up(method)
     t0 = time.perf_counter()
     problem = Problem(points, turning_radius, start, end, heading_intervals)
     limit = check_positive_number(time_limit, 'time_limit')
     parameters = check_plan_options(method, parameters, options)
     seed = check_seed(seed)
+    if method not in _WARM and not getattr(_WARMING, 'active', False):
+        # Once the arguments are valid, and outside the clock: the kernels compile (or
+        # load from numba's cache).
+        _LOG.info('wism_planner: loading the kernels of %s before the first plan', method)
+        validated = time.perf_counter() - t0
+        warm_up(method)
+        t0 = time.perf_counter() - validated
     keep, merged = _merge_duplicates(problem.points, problem.heading_intervals)
     unique = problem.subset(keep)
     seed_order = None
