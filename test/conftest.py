@@ -20,11 +20,15 @@ Run as a script (``python test/conftest.py``), it warms every method up: what a 
 the suite on every core does first (:func:`pytest_configure`).
 """
 
+import json
+import logging
+import os
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from support import import_ray
 
 from wism_planner.instances import (clustered_instance, collinear_instance, random_instance,
                                     survey_instance)
@@ -45,6 +49,53 @@ HARD_INSTANCES = {
 def hard_instance(request) -> np.ndarray:
     """Each of :data:`HARD_INSTANCES` in turn (the test id names it)."""
     return HARD_INSTANCES[request.param]()
+
+
+@pytest.fixture(scope='session')
+def failure_file(tmp_path_factory):
+    """
+    Return the file through which tests make chunks fail (``training._injected_failure``).
+
+    Named in the environment for the whole session, so that the processes and Ray
+    workers started later, test after test, read the same file.
+    """
+    path = tmp_path_factory.mktemp('failures') / 'failures.json'
+    os.environ['WISM_TEST_FAILURES'] = str(path)
+    yield path
+    del os.environ['WISM_TEST_FAILURES']
+
+
+@pytest.fixture
+def fail_chunks(failure_file):
+    """Return fail(chunks, marks=None): those chunks raise (once each with marks) in this test."""
+    def fail(chunks, marks=None):
+        failure_file.write_text(json.dumps({'chunks': list(chunks),
+                                            'marks': None if marks is None else str(marks)}))
+
+    yield fail
+    failure_file.unlink(missing_ok=True)
+
+
+@pytest.fixture(scope='session')
+def ray_instance(failure_file):
+    """
+    One local Ray instance for every Ray test of this process (it takes about 6 s to start).
+
+    ``run_tasks`` uses a running instance as it is; the paper benchmark's test starts and
+    stops its own, in its subprocess.
+    """
+    ray = import_ray()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+             logging_level=logging.WARNING)
+    yield ray
+    ray.shutdown()
+
+
+def pytest_collection_modifyitems(items):
+    """Run the tests marked ``ray`` in one pytest-xdist worker: they share its Ray instance."""
+    for item in items:
+        if item.get_closest_marker('ray') is not None:
+            item.add_marker(pytest.mark.xdist_group('ray'))
 
 
 def pytest_configure(config):

@@ -50,9 +50,8 @@ def test_local_tasks_yield_every_outcome_failures_included():
 
 
 @pytest.mark.ray
-def test_ray_tasks_yield_every_outcome_failures_included():
+def test_ray_tasks_yield_every_outcome_failures_included(ray_instance):
     """The same outcomes as the local pool, on a real local Ray instance."""
-    import_ray()
     outcomes = dict(run_tasks(math.sqrt, [(4.0,), (-1.0,), (2.25,)], ray_address='local',
                               workers=2, max_retries=1))
     assert sorted(outcomes) == [0, 1, 2]

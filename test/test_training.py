@@ -19,7 +19,7 @@ import sys
 import numpy as np
 import pytest
 
-from support import dense_optimum, import_ray
+from support import dense_optimum
 from wism_planner.cli import train_main
 from wism_planner.dtp import solve_dtp
 from wism_planner.surrogate import load_model, TourEstimator
@@ -103,9 +103,8 @@ def assert_same_data(folder, other):
 
 
 @pytest.mark.ray
-def test_ray_labels_the_same_data_as_local_processes(tmp_path):
+def test_ray_labels_the_same_data_as_local_processes(tmp_path, ray_instance):
     """Chunk i comes from the seed (seed, i) wherever it runs: the arrays are identical."""
-    import_ray()
     generate_dataset(tmp_path / 'local', **RAY_OPTIONS)
     assert train_main(['dataset', str(tmp_path / 'ray'), '--samples', '50', '--chunk-size',
                        '20', '--seed', '11', '--workers', '2', '--k-max', '64', '--quiet',
@@ -114,38 +113,36 @@ def test_ray_labels_the_same_data_as_local_processes(tmp_path):
 
 
 @pytest.mark.ray
-def test_a_ray_task_that_fails_once_is_retried(tmp_path, monkeypatch):
+def test_a_ray_task_that_fails_once_is_retried(tmp_path, ray_instance, fail_chunks):
     """Chunk 1 fails on its first try (leaving a mark): the data is complete and the same."""
-    import_ray()
     marks = tmp_path / 'marks'
     marks.mkdir()
-    monkeypatch.setenv('WISM_TEST_FAILING_CHUNKS', '1')
-    monkeypatch.setenv('WISM_TEST_FAIL_MARKS', str(marks))
+    fail_chunks([1], marks)
     generate_dataset(tmp_path / 'ray', ray_address='local', **RAY_OPTIONS)
     assert (marks / 'chunk-1').exists()
-    monkeypatch.delenv('WISM_TEST_FAILING_CHUNKS')
+    fail_chunks([])
     generate_dataset(tmp_path / 'local', **RAY_OPTIONS)
     assert_same_data(tmp_path / 'local', tmp_path / 'ray')
 
 
 @pytest.mark.ray
-def test_a_chunk_that_keeps_failing_is_named_and_the_rest_kept(tmp_path, monkeypatch):
+def test_a_chunk_that_keeps_failing_is_named_and_the_rest_kept(tmp_path, ray_instance,
+                                                               fail_chunks):
     """Ray gives up on chunk 2 after its retries; chunks 0, 1 are written; a rerun resumes."""
-    import_ray()
-    monkeypatch.setenv('WISM_TEST_FAILING_CHUNKS', '2')
+    fail_chunks([2])
     with pytest.raises(ChunkFailure, match=r'1 of 3 chunks failed \(indices 2\)'):
         generate_dataset(tmp_path / 'ray', ray_address='local', **RAY_OPTIONS)
     assert sorted(p.name for p in (tmp_path / 'ray').glob('chunk-*')) == [
         'chunk-00000.npz', 'chunk-00001.npz']
-    monkeypatch.delenv('WISM_TEST_FAILING_CHUNKS')
+    fail_chunks([])
     generate_dataset(tmp_path / 'ray', ray_address='local', **RAY_OPTIONS)
     generate_dataset(tmp_path / 'local', **RAY_OPTIONS)
     assert_same_data(tmp_path / 'local', tmp_path / 'ray')
 
 
-def test_a_failing_local_chunk_is_named_too(tmp_path, monkeypatch, capsys):
+def test_a_failing_local_chunk_is_named_too(tmp_path, fail_chunks, capsys):
     """Without Ray, a chunk that raises is reported (exit 1) and the others written."""
-    monkeypatch.setenv('WISM_TEST_FAILING_CHUNKS', '0')
+    fail_chunks([0])
     assert train_main(['dataset', str(tmp_path / 'd'), '--samples', '50', '--chunk-size',
                        '20', '--workers', '2', '--k-max', '64', '--quiet']) == 1
     assert 'indices 0' in capsys.readouterr().err

@@ -102,7 +102,7 @@ def _run_ray(function, arguments, address, workers, max_retries):
     if started:
         options = {'log_to_driver': False, 'logging_level': logging.WARNING}
         if address == 'local':
-            ray.init(num_cpus=workers, include_dashboard=False, **options)
+            ray.init(address='local', num_cpus=workers, include_dashboard=False, **options)
         else:
             ray.init(address=address, **options)
     try:

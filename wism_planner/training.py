@@ -97,16 +97,23 @@ def _label_chunk(index, count, settings):
 
 def _injected_failure(index):
     """
-    Fail chunk ``index`` as the tests ask, through environment variables.
+    Fail chunk ``index`` as the tests ask, in the JSON file ``WISM_TEST_FAILURES`` names.
 
-    ``WISM_TEST_FAILING_CHUNKS`` lists chunk indices (comma-separated) that raise; with
-    ``WISM_TEST_FAIL_MARKS`` naming a folder, each fails only on its first try (the try
-    leaves a mark there), which is how tests see a retried task.
+    Its ``chunks`` lists chunk indices that raise; with ``marks`` naming a folder, each
+    fails only on its first try (the try leaves a mark there), which is how tests see a
+    retried task.  A file, not the variables themselves: the workers of a Ray instance
+    started before a test see what the test asks.
     """
-    failing = os.environ.get('WISM_TEST_FAILING_CHUNKS')
-    if not failing or str(index) not in failing.split(','):
+    path = os.environ.get('WISM_TEST_FAILURES')
+    if not path:
         return
-    marks = os.environ.get('WISM_TEST_FAIL_MARKS')
+    try:
+        request = json.loads(Path(path).read_text(encoding='utf-8'))
+    except (OSError, ValueError):
+        return
+    if index not in request.get('chunks', ()):
+        return
+    marks = request.get('marks')
     if marks:
         mark = Path(marks) / f'chunk-{index}'
         if mark.exists():
