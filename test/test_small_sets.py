@@ -122,6 +122,24 @@ def test_too_many_targets_are_refused():
         solve_exact(problem, Deadline(1.0))
 
 
+@pytest.mark.parametrize('distance', [2.5, 3.5])
+def test_a_proof_that_needs_more_than_the_budget_ends_in_time_with_a_valid_bound(distance):
+    """
+    Two targets 2.5-3.5 rho apart: IRIS's bound closes slowly (its gap halves per doubling).
+
+    With a tenth of the default tolerance the proof needs more than the finest resolution
+    (4096, over a second); before, the refinement ran to it whatever the budget.
+    """
+    points = np.array([[0.0, 0.0], [distance, 0.0]])
+    tour = plan_tour(points, time_limit=0.1, gap_tolerance=1e-4)
+    assert tour.elapsed < 0.5
+    assert tour.stop_reason == StopReason.TIME_LIMIT
+    # The dense optimum is a feasible tour's length: at least the optimum.
+    assert tour.lower_bound <= brute_force(points, None, 'closed', None, k=72) + 1e-9
+    assert tour.cost == pytest.approx(sum(leg_lengths(points, tour.sequence, tour.headings)))
+    assert tour.lower_bound <= tour.cost
+
+
 def test_a_cancelled_small_set_still_returns_a_tour():
     points = np.random.default_rng(3).uniform(0.0, 1.0, (MAX_TARGETS, 2))
     tour = plan_tour(points, time_limit=10.0, should_stop=lambda: True)

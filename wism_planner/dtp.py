@@ -739,18 +739,27 @@ def relative_gap(cost: float, lower: float) -> float:
     return gap if gap > 0.0 else 0.0
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
-def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff):
-    """
-    IRIS without a clock (unit radius): refine until the gap or ``k_max``, all in numba.
+@nb.njit(cache=True, error_model='numpy')
+def _clock():
+    # time.perf_counter() inside a kernel (with the GIL, for a few microseconds).
+    with nb.objmode(now='float64'):
+        now = time.perf_counter()
+    return now
 
-    The loop of :func:`solve_dtp` without its time checks, on the same kernels;
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff, deadline):
+    """
+    IRIS in one kernel (unit radius): refine until the gap or ``k_max``, all in numba.
+
+    The loop of :func:`solve_dtp` without its predictions, on the same kernels;
     ``incumbent`` holds the headings of a known tour (inside ``bounds``) or is empty;
     ``bounds`` (n, 2) the allowed headings (low, width) of each location; once the lower
     bound reaches ``cutoff`` (inf: never) it stops: the sequence cannot beat a tour that
-    long.  Returns (cost,
-    lower bound, headings, intervals, max intervals, resolution, iterations, and
-    whether it stopped on the gap).
+    long.  It also stops after the first lower bound past ``deadline`` (a
+    ``time.perf_counter()`` time; inf: none).  Returns (cost, lower bound, headings,
+    intervals, max intervals, resolution, iterations, whether it stopped on the gap,
+    whether on the deadline).
     """
     n = points.shape[0]
     starts, widths, dirty, counts, rows, offsets, edges, choice = _new_state(n, closed, bounds)
@@ -760,6 +769,7 @@ def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff)
     iterations = 0
     resolution = min(4, k_max)
     on_gap = False
+    late = False
     while True:
         while True:
             _update_edges(edges, offsets, rows, points, starts, widths, counts, dirty, closed)
@@ -767,12 +777,15 @@ def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff)
             iterations += 1
             if lower >= cutoff:
                 break
+            if deadline < np.inf and _clock() >= deadline:
+                late = True
+                break
             starts, widths, dirty, rows, offsets, edges = _grown(
                 starts, widths, dirty, counts, rows, offsets, edges, closed)
             if _split_selected(starts, widths, counts, dirty, choice, TWO_PI / resolution,
                                closed) == 0:
                 break
-        if lower >= cutoff:
+        if lower >= cutoff or late and best.shape[0] == n:
             break
         cost, headings = _upper_bound(points, starts, widths, counts, choice, closed, best,
                                       bounds)
@@ -782,11 +795,11 @@ def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff)
         if relative_gap(best_cost, lower) <= gap_tolerance:
             on_gap = True
             break
-        if resolution >= k_max:
+        if resolution >= k_max or late:
             break
         resolution = min(2 * resolution, k_max)
     return (best_cost, lower, best, counts.sum(), counts.max(), resolution, iterations,
-            on_gap)
+            on_gap, late)
 
 
 def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = True,
@@ -839,9 +852,9 @@ def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = T
         best_headings = clamp_headings(best_headings, bounds)
     if time_limit is None and should_stop is None:
         incumbent = _NO_HEADINGS if best_headings is None else best_headings
-        cost, lower, headings, intervals, max_intervals, resolution, iterations, on_gap = \
+        cost, lower, headings, intervals, max_intervals, resolution, iterations, on_gap, _ = \
             iris_kernel(unit, closed, int(k_max), float(gap_tolerance), incumbent, bounds,
-                        np.inf)
+                        np.inf, np.inf)
         return _solution(seq, headings, cost * r, min(lower, cost) * r, closed, r, intervals,
                          max_intervals, resolution, iterations, t0,
                          StopReason.GAP if on_gap else StopReason.K_MAX)

@@ -279,20 +279,22 @@ def solve_exact(problem: Problem, deadline: Deadline, *, upper_bound: float = ma
     reason = StopReason.OPTIMAL
     refined = 0
     k_max = max(int(k_max), MIN_K_MAX)
+    late = False
     for index in np.argsort(values, kind='stable'):
         value = float(values[index])
         if value >= best_cost * (1.0 - gap_tolerance):
             break
-        if deadline.expired():
+        if late or deadline.expired():
             reason = StopReason.CANCELLED if deadline.cancelled() else StopReason.TIME_LIMIT
             lower.append(value)
             break
         sequence = sequences[index]
         chain_points, chain_intervals, _, first = problem.chain(sequence)
-        # IRIS stops once the sequence's bound rules it out, or on its own gap.
-        cost, bound, headings = iris_kernel(
+        # IRIS stops once the sequence's bound rules it out, on its own gap, or at the
+        # deadline (its bound so far holds).
+        cost, bound, headings, *_, late = iris_kernel(
             chain_points / r, closed, k_max, float(gap_tolerance), _NO_HEADINGS,
-            chain_intervals, best_cost * (1.0 - gap_tolerance) / r)[:3]
+            chain_intervals, best_cost * (1.0 - gap_tolerance) / r, deadline.end)
         refined += 1
         cost, bound = cost * r, max(value, min(bound, cost) * r)
         if cost < best_cost:
@@ -305,7 +307,8 @@ def solve_exact(problem: Problem, deadline: Deadline, *, upper_bound: float = ma
     # Proven once no bound is below the tolerance (up to the rounding of the unit radius).
     if reason == StopReason.OPTIMAL and \
             lower_bound < best_cost * (1.0 - gap_tolerance) * (1.0 - _ROUNDING):
-        reason = StopReason.K_MAX
+        reason = StopReason.K_MAX if not late else \
+            StopReason.CANCELLED if deadline.cancelled() else StopReason.TIME_LIMIT
     return ExactResult(sequence=best[0], headings=best[1], cost=best_cost,
                        lower_bound=lower_bound, stop_reason=reason, sequences=int(count),
                        refined=refined)

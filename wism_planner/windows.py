@@ -174,7 +174,7 @@ def _open_iris(window, k_max, gap_tolerance):
     # bool() and a new array: a literal False, or a global array (read-only in a kernel),
     # would make numba compile IRIS's whole chain a second time (15 s of a cold start).
     cost, lower = iris_kernel(window, bool(False), k_max, gap_tolerance, np.empty(0),
-                              free_intervals(window.shape[0]), np.inf)[:2]
+                              free_intervals(window.shape[0]), np.inf, np.inf)[:2]
     return complex(cost, min(lower, cost))
 
 
