@@ -76,13 +76,14 @@ def fail_chunks(failure_file):
     failure_file.unlink(missing_ok=True)
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope='module')
 def ray_instance(failure_file):
     """
-    One local Ray instance for every Ray test of this process (it takes about 6 s to start).
+    Start one local Ray instance for a module's Ray tests (it takes about 6 s to start).
 
     ``run_tasks`` uses a running instance as it is; the paper benchmark's test starts and
-    stops its own, in its subprocess.
+    stops its own, in its subprocess.  Stopped with the module: tests of other modules
+    check that no child process outlives them.
     """
     ray = import_ray()
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
