@@ -825,8 +825,9 @@ class Run:
 
         helper = None
         if method == 'awism-ea' and timed and not paper_timing:
-            helper = self.background_search(self.sequence, self.headings, self.cost, ea_end,
-                                            np.random.SeedSequence(seed).spawn(4)[3])
+            helper = self.background_search(self.sequence, self.headings, ea_end,
+                                            np.random.SeedSequence(seed).spawn(4)[3],
+                                            self.cost)
 
         def between_chunks():
             # Runs between EA chunks: LKH's tour when it arrives (it joins the
@@ -885,14 +886,17 @@ class Run:
             if method == 'awism-ea' and not paper_timing:
                 self.memetic(seed, search_end)
 
-    def background_search(self, sequence, headings, cost, end, seed):
+    def background_search(self, sequence, headings, end, seed, cost=None):
         """
         Start rounds of the local search from the tour on a second core until ``end``.
 
-        None unless ``threads`` is 2; the caller closes it.
+        None unless ``threads`` is 2; the caller closes it.  ``cost``: the tour's true
+        length, if known.
         """
         if self.params.memetic.threads < 2:
             return None
+        if cost is None:
+            cost = tour_length(self.points, sequence, headings, self.r)
         return BackgroundSearch(self.points, self.r, sequence, headings, cost, end, seed,
                                 _MEMETIC_ROUND_SECONDS, fixed=self.depot,
                                 heading_intervals=self.proxy_intervals)
@@ -927,8 +931,7 @@ class Run:
         # With two threads, a second trajectory from the same tour on the other core: the
         # incumbent takes the shorter of the two.
         helper = None if counted else self.background_search(
-            sequence, headings, tour_length(self.points, sequence, headings, self.r),
-            deadline.end, np.random.SeedSequence(seed).spawn(5)[4])
+            sequence, headings, deadline.end, np.random.SeedSequence(seed).spawn(5)[4])
         try:
             while not deadline.expired():
                 rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
