@@ -42,14 +42,31 @@ from wism_planner.solver import METHODS
 # warm-up runs below, every method's, happen once.
 pytestmark = pytest.mark.xdist_group('warm_up')
 
+# For the scripts below: each package kernel's compiled signatures (argument types'
+# reprs), by 'module:name', as numba's dispatchers hold them.
+_SIGNATURES = r"""
+import importlib, pkgutil
+import numba
+import wism_planner
+
+def signatures():
+    out = {}
+    for info in pkgutil.iter_modules(wism_planner.__path__):
+        module = importlib.import_module('wism_planner.' + info.name)
+        for value in vars(module).values():
+            if isinstance(value, numba.core.registry.CPUDispatcher):
+                name = value.py_func.__module__ + ':' + value.py_func.__qualname__
+                out[name] = [[repr(t) for t in signature] for signature in value.signatures]
+    return out
+"""
+
 # Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
 # whose compiled signatures changed in between (numba's dispatchers keep the record),
 # whether the warm-up compiled any kernel, whether it loaded the warm-up record, and the
 # signatures held at the end.
-_BATTERY = r"""
-import importlib, json, logging, pkgutil, sys
+_BATTERY = _SIGNATURES + r"""
+import json, logging, sys
 import numba, numpy as np
-import wism_planner
 from wism_planner import plan_tour
 from wism_planner.problem import tolerance_intervals
 from wism_planner.solver import warm_up
@@ -62,17 +79,6 @@ class Messages(logging.Handler):
 logger = logging.getLogger('wism_planner')
 logger.setLevel(logging.DEBUG)
 logger.addHandler(Messages())
-
-def signatures():
-    # Each package kernel's compiled signatures (argument types' reprs), by 'module:name'.
-    out = {}
-    for info in pkgutil.iter_modules(wism_planner.__path__):
-        module = importlib.import_module('wism_planner.' + info.name)
-        for value in vars(module).values():
-            if isinstance(value, numba.core.registry.CPUDispatcher):
-                name = value.py_func.__module__ + ':' + value.py_func.__qualname__
-                out[name] = [[repr(t) for t in signature] for signature in value.signatures]
-    return out
 
 method = sys.argv[1]
 warm_up(method)
@@ -333,10 +339,9 @@ def test_a_failing_child_or_one_process_costs_only_the_speed_up(tmp_path):
 
 # A fresh process: bad plan_tour calls and a bad wism-plan command line; prints the
 # errors and how many signatures numba's dispatchers hold after them (loaded or compiled).
-_BAD_INPUT = r"""
-import json, numba, sys
+_BAD_INPUT = _SIGNATURES + r"""
+import json
 import numpy as np
-import wism_planner
 from wism_planner import plan_tour
 from wism_planner.cli import plan_main
 
@@ -351,10 +356,7 @@ for keywords in ({'time_limit': -1.0}, {'time_limit': 1.0, 'method': 'no-such-me
     except ValueError as error:
         errors.append(str(error))
 code = plan_main(['--random', '12', '--time-limit', '0', '--quiet'])
-held = sum(len(value.signatures) for module in list(sys.modules.values())
-           if (getattr(module, '__name__', '') or '').startswith('wism_planner')
-           for value in vars(module).values()
-           if isinstance(value, numba.core.registry.CPUDispatcher))
+held = sum(len(held) for held in signatures().values())
 print(json.dumps({'errors': errors, 'code': code, 'held': held}))
 """
 
