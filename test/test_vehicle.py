@@ -166,8 +166,10 @@ def test_cancel_ends_a_vehicle_plan():
 
 def test_cancel_ends_the_heading_aware_atsp():
     # +- pi/8 on every target: the alternating ATSP and IRIS rounds (LKH in a child).
+    # 250 targets: uncancelled, the plan ends on its own after 1.4 s here (150 ended in
+    # 0.58 s, before the last cancel).
     rng = np.random.default_rng(8)
-    n = 150
+    n = 250
     points = rng.uniform(-12.0, 12.0, (n, 2))
     intervals = np.column_stack([rng.uniform(0.0, TWO_PI, n), np.full(n, math.pi / 4)])
     # The timing is the plan's, not numba's first compile.
