@@ -79,6 +79,11 @@ def wait_idle(svc, timeout=30.0):
     assert not svc.busy
 
 
+def outcome(status):
+    """Return a status message without its warning count: a loaded machine may add one."""
+    return status.message.split(' (')[0]
+
+
 def test_parameters_are_coerced_and_validated():
     """Integers pass as doubles; wrong types, ranges, choices and pairs are rejected."""
     assert coerce_parameter('time_limit', 5) == 5.0
@@ -351,7 +356,7 @@ def test_a_queued_set_replaced_before_planning_is_told_so(service):
     assert svc.submit(sets[1], 'map') == 'queued'
     assert svc.submit(sets[2], 'map') == 'queued'
     wait_idle(svc)
-    messages = [(s.message, s.values['targets']) for s in recorder.statuses]
+    messages = [(outcome(s), s.values['targets']) for s in recorder.statuses]
     assert ('cancelled: preempted by a newer target set before planning', '31') in messages
     assert ('cancelled: preempted by a newer target set', '30') in messages
     assert messages[-1] == ('planned', '32') and len(messages) == 3
@@ -422,7 +427,7 @@ def test_bound_time_adds_a_proven_bound_after_the_plan(service):
     assert recorder.done.wait(30.0)
     wait_idle(svc)
     planned, bounded = recorder.statuses
-    assert (planned.message, bounded.message) == ('planned', 'bounded')
+    assert (outcome(planned), bounded.message) == ('planned', 'bounded')
     cost = recorder.results[0][2].cost
     value = float(bounded.values['dtsp_lower_bound'])
     assert 0.0 < value <= cost
@@ -432,4 +437,4 @@ def test_bound_time_adds_a_proven_bound_after_the_plan(service):
     svc.set_parameters({'end': 'open'})
     svc.submit(points, 'map')
     wait_idle(svc)
-    assert [s.message for s in recorder.statuses[2:]] == ['planned']
+    assert [outcome(s) for s in recorder.statuses[2:]] == ['planned']
