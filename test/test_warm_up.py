@@ -61,12 +61,14 @@ def signatures():
 """
 
 # Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
-# whose compiled signatures changed in between (numba's dispatchers keep the record),
-# whether the warm-up compiled any kernel, whether it loaded the warm-up record, and the
-# signatures held at the end.
+# whose compiled signatures changed in between (numba's dispatchers keep the record), the
+# functions numba compiled during the battery (its compile events: these also see the
+# object-mode blocks inside kernels, which no dispatcher's signatures show), whether the
+# warm-up compiled any kernel, whether it loaded the warm-up record, and the signatures
+# held at the end.
 _BATTERY = _SIGNATURES + r"""
 import json, logging, sys
-import numba, numpy as np
+import numba, numba.core.event, numpy as np
 from wism_planner import plan_tour
 from wism_planner.problem import tolerance_intervals
 from wism_planner.solver import warm_up
@@ -88,21 +90,25 @@ compiled = any(sum(value.stats.cache_misses.values())
 recorded = any('from the warm-up record' in message for message in Messages.seen)
 before = signatures()
 rng = np.random.default_rng(11)
-for n in (1, 2, 3, 5, 8, 9, 40):
-    points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
-    headings = rng.uniform(0.0, 6.0, n)
-    for keywords in ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},
-                     {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
-                     {'heading_intervals': tolerance_intervals(headings, 0.3)},
-                     {'heading_intervals': tolerance_intervals(headings, 0.0)}):
-        tour = plan_tour(points, time_limit=0.05, method=method, **keywords)
-        tour.sample(0.2)
-    plan_tour(np.vstack([points, points[:2]]), time_limit=0.05, method=method)
-    if method == 'awism-ea' and n > 1:
-        plan_tour(points[1:], time_limit=0.05, initial=tour)
+with numba.core.event.install_recorder('numba:compile') as compile_events:
+    for n in (1, 2, 3, 5, 8, 9, 40):
+        points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
+        headings = rng.uniform(0.0, 6.0, n)
+        for keywords in ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},
+                         {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
+                         {'heading_intervals': tolerance_intervals(headings, 0.3)},
+                         {'heading_intervals': tolerance_intervals(headings, 0.0)}):
+            tour = plan_tour(points, time_limit=0.05, method=method, **keywords)
+            tour.sample(0.2)
+        plan_tour(np.vstack([points, points[:2]]), time_limit=0.05, method=method)
+        if method == 'awism-ea' and n > 1:
+            plan_tour(points[1:], time_limit=0.05, initial=tour)
 after = signatures()
+battery_compiles = sorted({event.data['dispatcher'].py_func.__qualname__
+                           for _, event in compile_events.buffer})
 print(json.dumps({'changed': {k: [before.get(k), v] for k, v in after.items()
                               if before.get(k) != v},
+                  'battery_compiles': battery_compiles,
                   'compiled': compiled, 'recorded': recorded, 'held': after}))
 """
 
@@ -140,6 +146,8 @@ def test_no_request_compiles_after_the_warm_up(method, warm_up_runs):
     Fresh processes: warmed up by planning, then by the record; nothing compiles after.
 
     A warm-up that compiled nothing writes the record; the next process must load it.
+    Nothing: no kernel gains a signature, and numba compiles nothing else either (an
+    object-mode block inside a kernel compiles at its first run in a process).
     """
     runs = warm_up_runs[method]
     assert isinstance(runs, list), runs
@@ -149,6 +157,8 @@ def test_no_request_compiles_after_the_warm_up(method, warm_up_runs):
         if not earlier['compiled']:
             assert later['recorded'], runs
     assert all(run['changed'] == {} for run in runs), runs
+    assert all(run['battery_compiles'] == [] for run in runs), \
+        [run['battery_compiles'] for run in runs]
 
 
 @pytest.mark.parametrize('method', METHODS)

@@ -251,6 +251,10 @@ def _warm_requests(method: str):
     intervals = tolerance_intervals(rng.uniform(0.0, 2.0 * math.pi, len(points)), 0.5)
     fixed = np.column_stack([intervals[:, 0], np.zeros(len(points))])
     yield points, {}
+    # A small set from a start pose, which every method solves over every sequence: the
+    # exact solver reads the clock in an object-mode block, which numba compiles at its
+    # first run in a process (it has no cache to load it from).
+    yield points[:3], {'start': (0.0, 0.0, 0.0)}
     # Duplicates, and a start pose on a target.
     yield np.vstack([points, points[:2]]), {'start': (*points[0], 0.0)}
     # The vehicle's paths: a start pose (a depot in the closed tours), the end modes,
@@ -303,10 +307,10 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
             if not recorded:
                 kernel_cache.precompile(method)
             tour = None
-            # With the record's kernels loaded, one plan does what else is done once per
-            # process (imports, the default model).
+            # With the record's kernels loaded, the first two plans do what else is done
+            # once per process (imports, the default model, the exact solver's clock).
             for points, keywords in itertools.islice(_warm_requests(method),
-                                                     1 if recorded else None):
+                                                     2 if recorded else None):
                 planned = plan_tour(points, time_limit=60.0, method=method, **keywords,
                                     **options)
                 tour = planned if tour is None else tour
