@@ -20,9 +20,10 @@ The record of the kernel signatures a method's warm-up reaches, kept beside numb
 its cache, every kernel signature a request can reach.  With every kernel in the cache
 the plans still cost about 1.2 s of the 1.8 s.  A warm-up that loaded everything from
 the cache writes down the signatures that were called from Python; the next process
-loads exactly those (``Dispatcher.compile`` reads numba's cache first) and skips the
-plans.  A record is keyed by the package's sources and by numba's and Python's
-versions: after any change the plans run again and write a new one.
+loads exactly those (``Dispatcher.compile`` reads numba's cache first) and runs two
+of the plans only (see ``warm_up``).  A record is keyed by the package's sources and
+by numba's and Python's versions: after any change the plans run again and write a new
+one.
 
 The records go to ``WISM_PLANNER_CACHE_DIR``, else ``NUMBA_CACHE_DIR``, else
 ``~/.cache/wism_planner`` (``$XDG_CACHE_HOME``).  A directory that cannot be written
