@@ -16,12 +16,15 @@
 import itertools
 import math
 from pathlib import Path
+import threading
+import time
 
 import numpy as np
 import pytest
 
 from support import dense_optimum, leg_lengths
-from wism_planner.dtp import leg_heading_cost, leg_heading_tour, leg_headings, solve_dtp
+from wism_planner.dtp import (iris_kernel, leg_heading_cost, leg_heading_tour, leg_headings,
+                              solve_dtp)
 from wism_planner.dubins import dubins_length
 from wism_planner.instances import random_instance
 
@@ -232,3 +235,41 @@ def test_clock_free_and_timed_runs_agree(hard_instance, closed, k_max, gap_toler
     start = np.random.default_rng(1).uniform(0.0, 2.0 * np.pi, n)
     seeded = solve_dtp(hard_instance, sequence, initial_headings=start, **kwargs)
     assert seeded.cost <= sum(leg_lengths(hard_instance, sequence, start, 1.0, closed)) + 1e-9
+
+
+def test_a_deadline_costs_iris_no_gil():
+    """
+    IRIS with a deadline (the exact solver's) runs as fast beside a busy Python thread.
+
+    It reads the clock every iteration: an object-mode block there took the GIL each
+    time, waiting up to the switch interval (5 ms) while another thread ran Python: a
+    5-target plan took 0.6-1.0 s beside a busy thread against 0.02-0.04 s alone.
+    """
+    points = random_instance(12, seed=4)
+    unit = np.ascontiguousarray(points[np.random.default_rng(4).permutation(12)])
+    free = np.tile([0.0, 2.0 * math.pi], (12, 1))
+
+    def run():
+        started = time.perf_counter()
+        result = iris_kernel(unit, True, 1024, 0.0, np.empty(0), free, np.inf,
+                             time.perf_counter() + 60.0)
+        return time.perf_counter() - started, result
+
+    alone, expected = run()
+    busy = threading.Event()
+    seconds = []
+
+    def beside():
+        seconds.append(run())
+        busy.set()
+
+    for _ in range(3):
+        busy.clear()
+        threading.Thread(target=beside).start()
+        while not busy.is_set():
+            pass  # Python bytecode: this thread holds the GIL but at the switches
+        alone = min(alone, run()[0])
+    assert all(result[0] == expected[0] and result[6] == expected[6] for _, result in seconds)
+    # 0.58 s against 0.10 s with the GIL taken each iteration; the margin covers a machine
+    # whose other core is busy (the two threads then share one).
+    assert min(beside for beside, _ in seconds) < 4.0 * alone + 0.01

@@ -29,10 +29,15 @@ limit, no ``should_stop``) the same loop runs in numba (:func:`iris_kernel`), as
 for the many small windows the windowed costs and the training labels solve.
 """
 
+import ctypes
 from dataclasses import dataclass
+import sys
 import time
 
+from llvmlite import ir
 import numba as nb
+from numba.core import cgutils
+from numba.extending import intrinsic
 import numpy as np
 
 from .budget import StopReason
@@ -739,12 +744,45 @@ def relative_gap(cost: float, lower: float) -> float:
     return gap if gap > 0.0 else 0.0
 
 
-@nb.njit(cache=True, error_model='numpy')
-def _clock():
-    # time.perf_counter() inside a kernel (with the GIL, for a few microseconds).
-    with nb.objmode(now='float64'):
-        now = time.perf_counter()
-    return now
+# time.perf_counter() inside a kernel.  Where it is clock_gettime(CLOCK_MONOTONIC) with a
+# 64-bit timespec (Linux), the kernel calls that itself: compiled code that numba caches,
+# without the GIL, 40 ns a call.  Elsewhere an object-mode block calls perf_counter (with the
+# GIL; numba compiles such a block at its first run in each process and caches none of it).
+CLOCK_IN_KERNEL = (sys.platform.startswith('linux') and ctypes.sizeof(ctypes.c_long) == 8 and
+                   time.get_clock_info('perf_counter').implementation ==
+                   'clock_gettime(CLOCK_MONOTONIC)')
+
+
+@intrinsic
+def _monotonic_seconds(typingctx):
+    def codegen(context, builder, signature, arguments):
+        long = ir.IntType(64)
+        timespec = ir.LiteralStructType([long, long])  # tv_sec, tv_nsec
+        function = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.IntType(32), [ir.IntType(32),
+                                                             timespec.as_pointer()]),
+            'clock_gettime')
+        now = cgutils.alloca_once(builder, timespec)
+        builder.call(function, [ir.Constant(ir.IntType(32), time.CLOCK_MONOTONIC), now])
+        double = ir.DoubleType()
+        seconds = builder.sitofp(builder.load(cgutils.gep_inbounds(builder, now, 0, 0)), double)
+        nanoseconds = builder.sitofp(builder.load(cgutils.gep_inbounds(builder, now, 0, 1)),
+                                     double)
+        return builder.fadd(seconds, builder.fmul(nanoseconds, ir.Constant(double, 1e-9)))
+
+    return nb.types.float64(), codegen
+
+
+if CLOCK_IN_KERNEL:
+    @nb.njit(cache=True, nogil=True, error_model='numpy')
+    def _clock():
+        return _monotonic_seconds()
+else:
+    @nb.njit(cache=True, error_model='numpy')
+    def _clock():
+        with nb.objmode(now='float64'):
+            now = time.perf_counter()
+        return now
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')

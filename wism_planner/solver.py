@@ -56,7 +56,7 @@ import numpy as np
 
 from . import kernel_cache
 from .budget import Deadline
-from .dtp import relative_gap
+from .dtp import CLOCK_IN_KERNEL, relative_gap
 from .ea import check_seed
 from .exact import MAX_TARGETS
 from .exact_search import improve_tour
@@ -252,8 +252,8 @@ def _warm_requests(method: str):
     fixed = np.column_stack([intervals[:, 0], np.zeros(len(points))])
     yield points, {}
     # A small set from a start pose, which every method solves over every sequence: the
-    # exact solver reads the clock in an object-mode block, which numba compiles at its
-    # first run in a process (it has no cache to load it from).
+    # exact solver reads the clock (in an object-mode block off Linux, which numba
+    # compiles at its first run in a process; it has no cache to load it from).
     yield points[:3], {'start': (0.0, 0.0, 0.0)}
     # Duplicates, and a start pose on a target.
     yield np.vstack([points, points[:2]]), {'start': (*points[0], 0.0)}
@@ -307,10 +307,11 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
             if not recorded:
                 kernel_cache.precompile(method)
             tour = None
-            # With the record's kernels loaded, the first two plans do what else is done
-            # once per process (imports, the default model, the exact solver's clock).
-            for points, keywords in itertools.islice(_warm_requests(method),
-                                                     2 if recorded else None):
+            # With the record's kernels loaded, the first plan does what else is done once
+            # per process (imports, the default model), the second, where the exact
+            # solver's clock is an object-mode block, compiles that.
+            for points, keywords in itertools.islice(
+                    _warm_requests(method), (1 if CLOCK_IN_KERNEL else 2) if recorded else None):
                 planned = plan_tour(points, time_limit=60.0, method=method, **keywords,
                                     **options)
                 tour = planned if tour is None else tour
