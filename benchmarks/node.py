@@ -15,32 +15,46 @@
 """
 The node's latency under the real rclpy: start to "ready", then target set -> outputs.
 
-Starts the node in this process (a private domain), waits for "ready" and publishes
-one target set of each ``--sizes`` (random, d = 1), then, with ``--methods``, switches
-``method`` at run time and publishes a 50-target set for each.  Prints, per set, the
-seconds from publishing it to the arrival of its ``path`` and ``markers`` (received
-serialized: the probe's own deserialization is not counted) and its status's stop
-reason.  With an empty numba cache (``NUMBA_CACHE_DIR=$(mktemp -d)``) "ready" includes
-the compile.
+Starts the node in a process of its own, as ``ros2 run`` does (a private domain); this
+process, the probe, waits for its "ready" and publishes one target set of each
+``--sizes`` (random, d = 1), then, with ``--methods``, sets ``method`` through the node's
+parameter service and publishes a 50-target set for each.  Prints, per set, the seconds
+from publishing it to the arrival of its ``path`` and ``markers`` (received serialized:
+the probe's own deserialization is not counted) and its status's stop reason.  With an
+empty numba cache (``NUMBA_CACHE_DIR=$(mktemp -d)``) "ready" includes the compile.
+``--odom-rate`` streams the vehicle's odometry to the node meanwhile, as a robot stack does
+(its pose is not planned from: ``use_start`` stays off).
 
 `python benchmarks/node.py --time-limit 1.0 --sizes 2 5 6 8 12 200 5000 --methods wiris-ea`
 """
 
 import argparse
 import os
+import signal
+import subprocess
+import sys
+import tempfile
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Pose, PoseArray
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import Log
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
 from wism_planner.instances import random_instance
-from wism_planner.node import LATCHED, WismPlannerNode
+from wism_planner.node import LATCHED
+
+# /rosout keeps the last records for late joiners (Jazzy's rosout profile): the node can
+# say "ready" before this process has discovered it.
+ROSOUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def main():
@@ -50,15 +64,21 @@ def main():
     parser.add_argument('--time-limit', type=float, default=1.0)
     parser.add_argument('--methods', nargs='*', default=[],
                         help='methods to switch to at run time, one 50-target set each')
+    parser.add_argument('--odom-rate', type=float, default=0.0,
+                        help='odometry messages a second to the node (0: none)')
     args = parser.parse_args()
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=1 + os.getpid() % 100)
+    domain = 1 + os.getpid() % 100
+    # The node's own log, shown only if it never gets ready.
+    node_log = tempfile.TemporaryFile(mode='w+')
     started = time.monotonic()
-    planner = WismPlannerNode(context=context, parameter_overrides=[
-        Parameter('time_limit', value=args.time_limit)])
+    planner = subprocess.Popen(
+        [sys.executable, '-m', 'wism_planner.node', '--ros-args', '-p',
+         f'time_limit:={args.time_limit!r}'], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
+        stdout=node_log, stderr=subprocess.STDOUT)
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
     probe = rclpy.create_node('wism_planner_benchmark', context=context)
-    executor = MultiThreadedExecutor(context=context)
-    executor.add_node(planner)
+    executor = SingleThreadedExecutor(context=context)
     executor.add_node(probe)
     inbox = {'path': [], 'markers': [], 'status': [], 'ready': []}
 
@@ -70,8 +90,14 @@ def main():
     probe.create_subscription(DiagnosticStatus, 'status', keep('status'), LATCHED)
     probe.create_subscription(
         Log, '/rosout', lambda msg: msg.name == 'wism_planner' and 'ready' in msg.msg and
-        inbox['ready'].append(time.monotonic()), 100)
+        inbox['ready'].append(time.monotonic()), ROSOUT)
     targets = probe.create_publisher(PoseArray, 'targets', 10)
+    if args.odom_rate > 0:
+        odometry = probe.create_publisher(Odometry, 'odom', 10)
+        odometry_msg = Odometry()
+        odometry_msg.header.frame_id = 'map'
+        probe.create_timer(1.0 / args.odom_rate, lambda: odometry.publish(odometry_msg))
+    parameters = AsyncParameterClient(probe, 'wism_planner')
 
     def spin_until(predicate, timeout):
         deadline = time.monotonic() + timeout
@@ -100,20 +126,29 @@ def main():
 
     try:
         spin_until(lambda: inbox['ready'], 600.0)
-        print(f'ready after {inbox["ready"][0] - started:.2f} s (node start to the log line)'
-              if inbox['ready'] else 'not ready within 600 s')
+        if not inbox['ready']:
+            node_log.seek(0)
+            print(f'not ready within 600 s; its log:\n{node_log.read()}')
+            return
+        print(f'ready after {inbox["ready"][0] - started:.2f} s (node start to the log line)')
         spin_until(lambda: targets.get_subscription_count() > 0, 20.0)
         for seed, n in enumerate(args.sizes):
             print(f'n = {n:5d}, time_limit {args.time_limit:g} s: {plan(n, seed)}')
         for seed, method in enumerate(args.methods):
-            planner.set_parameters([Parameter('method', value=method)])
+            future = parameters.set_parameters([Parameter('method', value=method)])
+            if not spin_until(future.done, 10.0) or not future.result().results[0].successful:
+                print(f'method -> {method}: not set')
+                continue
             print(f'method -> {method}, n = 50: {plan(50, 100 + seed)}')
     finally:
-        planner.shutdown()
         executor.shutdown()
         probe.destroy_node()
-        planner.destroy_node()
         rclpy.shutdown(context=context)
+        planner.send_signal(signal.SIGINT)
+        try:
+            planner.wait(timeout=20.0)
+        except subprocess.TimeoutExpired:
+            planner.kill()
 
 
 if __name__ == '__main__':
