@@ -786,28 +786,24 @@ else:
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff, deadline):
+def iris_levels(points, closed, k_max, gap_tolerance, bounds, cutoff, deadline, levels,
+                starts, widths, dirty, counts, rows, offsets, edges, choice, best, best_cost,
+                lower, resolution, iterations):
     """
-    IRIS in one kernel (unit radius): refine until the gap or ``k_max``, all in numba.
+    Refine with IRIS for up to ``levels`` resolutions (-1: no limit) from a kept state.
 
-    The loop of :func:`solve_dtp` without its predictions, on the same kernels;
-    ``incumbent`` holds the headings of a known tour (inside ``bounds``) or is empty;
-    ``bounds`` (n, 2) the allowed headings (low, width) of each location; once the lower
-    bound reaches ``cutoff`` (inf: never) it stops: the sequence cannot beat a tour that
-    long.  It also stops after the first lower bound past ``deadline`` (a
-    ``time.perf_counter()`` time; inf: none).  Returns (cost, lower bound, headings,
-    intervals, max intervals, resolution, iterations, whether it stopped on the gap,
-    whether on the deadline).
+    The state is :func:`_new_state`'s arrays, the best headings so far and their cost,
+    the lower bound, the resolution and the iterations, all as :func:`iris_kernel`
+    keeps them (unit radius); ``cutoff`` and ``deadline`` as there.  At each resolution
+    the lower bound is refined until no selected interval is wider, then an upper bound
+    taken.  Returns the state (the arrays that may have grown, then best, best_cost,
+    lower, resolution, iterations), whether it stopped on the gap, on the deadline, and
+    whether it is done (the cutoff, the gap, ``k_max`` or the deadline reached).
     """
     n = points.shape[0]
-    starts, widths, dirty, counts, rows, offsets, edges, choice = _new_state(n, closed, bounds)
-    best = incumbent.copy()
-    best_cost = _tour_length(points, best, closed) if best.shape[0] == n else np.inf
-    lower = 0.0
-    iterations = 0
-    resolution = min(4, k_max)
     on_gap = False
     late = False
+    done = True
     while True:
         while True:
             _update_edges(edges, offsets, rows, points, starts, widths, counts, dirty, closed)
@@ -836,8 +832,75 @@ def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff,
         if resolution >= k_max or late:
             break
         resolution = min(2 * resolution, k_max)
+        levels -= 1
+        if levels == 0:
+            done = False
+            break
+    return (starts, widths, dirty, rows, offsets, edges, best, best_cost, lower, resolution,
+            iterations, on_gap, late, done)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def iris_kernel(points, closed, k_max, gap_tolerance, incumbent, bounds, cutoff, deadline):
+    """
+    IRIS in one kernel (unit radius): refine until the gap or ``k_max``, all in numba.
+
+    The loop of :func:`solve_dtp` without its predictions, on the same kernels;
+    ``incumbent`` holds the headings of a known tour (inside ``bounds``) or is empty;
+    ``bounds`` (n, 2) the allowed headings (low, width) of each location; once the lower
+    bound reaches ``cutoff`` (inf: never) it stops: the sequence cannot beat a tour that
+    long.  It also stops after the first lower bound past ``deadline`` (a
+    ``time.perf_counter()`` time; inf: none).  Returns (cost, lower bound, headings,
+    intervals, max intervals, resolution, iterations, whether it stopped on the gap,
+    whether on the deadline).
+    """
+    n = points.shape[0]
+    starts, widths, dirty, counts, rows, offsets, edges, choice = _new_state(n, closed, bounds)
+    best = incumbent.copy()
+    best_cost = _tour_length(points, best, closed) if best.shape[0] == n else np.inf
+    (_, _, _, _, _, _, best, best_cost, lower, resolution, iterations, on_gap, late,
+     _) = iris_levels(points, closed, k_max, gap_tolerance, bounds, cutoff, deadline,
+                      int(-1), starts, widths, dirty, counts, rows, offsets, edges, choice,
+                      best, best_cost, 0.0, min(4, k_max), int(0))
     return (best_cost, lower, best, counts.sum(), counts.max(), resolution, iterations,
             on_gap, late)
+
+
+class IrisRefinement:
+    """
+    IRIS on one sequence (unit radius), refined a few resolutions at a time.
+
+    For a search that moves between sequences (:mod:`~wism_planner.exact`): the state of
+    :func:`iris_levels` kept between calls; ``headings``, ``cost``, ``lower``,
+    ``resolution`` and ``done`` as it returns them.
+    """
+
+    def __init__(self, points, closed: bool, k_max: int, gap_tolerance: float, bounds):
+        self.points = points
+        self.closed = bool(closed)
+        self.k_max = int(k_max)
+        self.gap_tolerance = float(gap_tolerance)
+        self.bounds = bounds
+        (self._starts, self._widths, self._dirty, self._counts, self._rows, self._offsets,
+         self._edges, self._choice) = _new_state(points.shape[0], self.closed, bounds)
+        self.headings = _NO_HEADINGS
+        self.cost = np.inf
+        self.lower = 0.0
+        self.resolution = min(4, self.k_max)
+        self._iterations = 0
+        self.done = False
+
+    def refine(self, cutoff: float, deadline: float, levels: int = 1) -> bool:
+        """Refine ``levels`` more resolutions (see :func:`iris_levels`); True if late."""
+        (self._starts, self._widths, self._dirty, self._rows, self._offsets, self._edges,
+         self.headings, self.cost, self.lower, self.resolution, self._iterations, _, late,
+         self.done) = iris_levels(
+            self.points, self.closed, self.k_max, self.gap_tolerance, self.bounds,
+            float(cutoff), float(deadline), int(levels), self._starts, self._widths,
+            self._dirty, self._counts, self._rows, self._offsets, self._edges, self._choice,
+            self.headings, float(self.cost), float(self.lower), self.resolution,
+            self._iterations)
+        return late
 
 
 def solve_dtp(points, sequence, *, turning_radius: float = 1.0, closed: bool = True,

@@ -23,19 +23,20 @@ over sequences carries the shortest walk over those bounds (one dynamic-programm
 per heading interval of the path's first location when the path is closed) plus the
 cheapest leg into every location not placed yet, and drops a branch once that bound
 shows it cannot beat the best path by more than ``gap_tolerance``.  The sequences left
-are refined by IRIS in the order of their bounds, each stopped as soon as its own
-lower bound rules it out, until every sequence is ruled out: the best path is then
-optimal to ``gap_tolerance`` (its lower bound holds for every sequence).
+are refined by IRIS best first: the one of the lowest bound so far by one resolution at
+a time, until every bound is within ``gap_tolerance`` of the best path, which is then
+optimal to that tolerance (its lower bound holds for every sequence).
 """
 
 from dataclasses import dataclass
+import heapq
 import math
 
 import numba as nb
 import numpy as np
 
 from .budget import Deadline, StopReason
-from .dtp import iris_kernel
+from .dtp import IrisRefinement
 from .dubins import TWO_PI
 from .intervals import dip_kernel
 from .problem import Problem
@@ -272,43 +273,52 @@ def solve_exact(problem: Problem, deadline: Deadline, *, upper_bound: float = ma
     sequences, values, count = bound_sequences(
         table, counts, n, start, end, closed, mirror, cutoff / r, _capacity(n, from_target))
     values = values * r
-    # The proven bounds: of the sequences dropped by the first cutoff, of those refined,
-    # and of those left when time ran out.
-    lower = [cutoff]
+    # Best first: the sequence of the lowest bound so far is refined by one IRIS
+    # resolution, until every bound is within the tolerance of the best path.  A
+    # sequence that comes close to the best is refined only as far as it must be to be
+    # ruled out (IRIS on each in turn refined every shorter path found on the way to its
+    # own gap: 6 targets, 4 of 6 sequences to resolution 1024-2048).
+    heap = [(float(values[k]), k) for k in range(count)]
+    heapq.heapify(heap)
+    refinements = {}
+    exhausted = []
     best = (None, None)
     reason = StopReason.OPTIMAL
-    refined = 0
     k_max = max(int(k_max), MIN_K_MAX)
-    late = False
-    for index in np.argsort(values, kind='stable'):
-        value = float(values[index])
-        if value >= best_cost * (1.0 - gap_tolerance):
-            break
-        if late or deadline.expired():
+    while heap and heap[0][0] < best_cost * (1.0 - gap_tolerance):
+        if deadline.expired():
             reason = StopReason.CANCELLED if deadline.cancelled() else StopReason.TIME_LIMIT
-            lower.append(value)
             break
-        sequence = sequences[index]
-        chain_points, chain_intervals, _, first = problem.chain(sequence)
-        # IRIS stops once the sequence's bound rules it out, on its own gap, or at the
-        # deadline (its bound so far holds).
-        cost, bound, headings, *_, late = iris_kernel(
-            chain_points / r, closed, k_max, float(gap_tolerance), _NO_HEADINGS,
-            chain_intervals, best_cost * (1.0 - gap_tolerance) / r, deadline.end)
-        refined += 1
-        cost, bound = cost * r, max(value, min(bound, cost) * r)
+        value, index = heapq.heappop(heap)
+        if index not in refinements:
+            chain_points, chain_intervals, _, first = problem.chain(sequences[index])
+            refinements[index] = first, IrisRefinement(
+                np.ascontiguousarray(chain_points / r), closed, k_max, gap_tolerance,
+                chain_intervals)
+        first, refinement = refinements[index]
+        late = refinement.refine(best_cost * (1.0 - gap_tolerance) / r, deadline.end)
+        cost = refinement.cost * r
+        value = max(value, min(refinement.lower, refinement.cost) * r)
         if cost < best_cost:
             best_cost = cost
-            best = (sequence.copy(), np.mod(headings[first:first + n], TWO_PI))
+            best = (sequences[index].copy(),
+                    np.mod(refinement.headings[first:first + n], TWO_PI))
             if on_path is not None:
-                on_path(*best, cost, bound)
-        lower.append(bound)
-    lower_bound = min(min(lower), best_cost)
+                on_path(*best, cost, value)
+        if refinement.done and value < best_cost * (1.0 - gap_tolerance):
+            exhausted.append(value)  # k_max or the gap reached: it can rise no more
+        else:
+            heapq.heappush(heap, (value, index))
+        if late:
+            reason = StopReason.CANCELLED if deadline.cancelled() else StopReason.TIME_LIMIT
+            break
+    # The proven bounds: of the sequences dropped by the first cutoff, of those left.
+    lower_bound = min([cutoff, best_cost, *exhausted, *(value for value, _ in heap)])
+    refined = len(refinements)
     # Proven once no bound is below the tolerance (up to the rounding of the unit radius).
     if reason == StopReason.OPTIMAL and \
             lower_bound < best_cost * (1.0 - gap_tolerance) * (1.0 - _ROUNDING):
-        reason = StopReason.K_MAX if not late else \
-            StopReason.CANCELLED if deadline.cancelled() else StopReason.TIME_LIMIT
+        reason = StopReason.K_MAX
     return ExactResult(sequence=best[0], headings=best[1], cost=best_cost,
                        lower_bound=lower_bound, stop_reason=reason, sequences=int(count),
                        refined=refined)
