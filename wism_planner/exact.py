@@ -49,7 +49,6 @@ PIECES = 16
 #: random 8-target sets (d = 0.1 to 2; closed, open, from a start) short of a gap of 1e-3,
 #: this none, in the same time.
 MIN_K_MAX = 4096
-_NO_HEADINGS = np.zeros(0)
 _ROUNDING = 1e-12
 
 
