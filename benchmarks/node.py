@@ -149,6 +149,7 @@ def main():
             planner.wait(timeout=20.0)
         except subprocess.TimeoutExpired:
             planner.kill()
+            planner.wait()
 
 
 if __name__ == '__main__':
