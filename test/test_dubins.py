@@ -20,8 +20,10 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 
-from wism_planner.dubins import (_atan2, _sincos, dubins_length, dubins_lengths, dubins_maneuver,
-                                 relative_sincos, sample_legs, sample_maneuver, WORDS)
+from wism_planner import kernel_cache
+from wism_planner.dubins import (_atan2, _sincos, dubins_length, dubins_lengths,
+                                 dubins_lengths_kernel, dubins_maneuver, relative_sincos,
+                                 sample_legs, sample_maneuver, WORDS)
 
 
 def ompl_lengths(starts, ends, turning_radius):
@@ -57,6 +59,31 @@ def test_batch_matches_ompl(turning_radius):
     # The scalar kernel prunes words by lower bounds: a wrong bound shows as a longer path.
     scalar = np.array([dubins_length(s, e, turning_radius) for s, e in zip(starts, ends)])
     assert np.max(np.abs(scalar - ref) / scale) <= 1e-9
+
+
+def test_interpreted_lengths_and_samples_match_ompl_and_their_legs():
+    """Run by the interpreter (first-aid plans), the kernels agree with OMPL and themselves."""
+    rng = np.random.default_rng(7)
+    n = 300
+    spread = rng.choice([0.01, 0.5, 3.0, 20.0], size=(n, 1))
+    starts = np.column_stack([rng.normal(size=(n, 2)) * spread, rng.uniform(-10, 10, n)])
+    ends = np.column_stack([rng.normal(size=(n, 2)) * spread, rng.uniform(-10, 10, n)])
+    edge_starts, edge_ends = zip(*[(start, end) for start, end, r in EDGE_CASES if r == 1.0])
+    starts = np.vstack([starts, edge_starts])
+    ends = np.vstack([ends, edge_ends])
+    with kernel_cache.interpreting():
+        ours = dubins_lengths(starts, ends, 1.0)
+        poses, leg, along, lengths = sample_legs(starts[:40], ends[:40], 1.0, 0.05)
+    ref = ompl_lengths(starts, ends, 1.0)
+    assert np.max(np.abs(ours - ref) / np.maximum(ref, 1.0)) <= 1e-9
+    assert np.allclose(lengths, ref[:40], rtol=1e-9, atol=1e-9)
+    # Each leg's rows run from its start to its end, step by step along it.
+    for i in range(40):
+        rows = poses[leg == i]
+        assert np.allclose(rows[-1, :2], ends[i, :2], atol=1e-6)
+        assert np.all(np.diff(along[leg == i]) > 0.0)
+    # Outside the block the kernels are the compiled ones again.
+    assert kernel_cache.runnable(dubins_lengths_kernel) is dubins_lengths_kernel
 
 
 EDGE_CASES = [

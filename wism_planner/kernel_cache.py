@@ -36,9 +36,13 @@ order a cold warm-up finished them (callees before callers), and child processes
 them into numba's cache, each kernel after the kernels its source calls, which the warm-up
 then loads.  ``benchmarks/compile.py --write-hints`` writes the file; a child that fails
 only leaves its kernels to the warm-up.
+
+What cannot wait for a compile runs a kernel's own Python function instead
+(:func:`interpreted`; :func:`runnable` inside :func:`interpreting`).
 """
 
 import ast
+import contextlib
 import hashlib
 import importlib
 import json
@@ -50,10 +54,12 @@ import subprocess
 import sys
 import tempfile
 import threading
+import types as python_types
 
 import numba
 from numba.core import types
 from numba.core.registry import CPUDispatcher
+import numpy as np
 
 _LOGGER = logging.getLogger('wism_planner')
 _PACKAGE = __name__.rpartition('.')[0]
@@ -61,6 +67,11 @@ HINTS = Path(__file__).with_name('kernels.json')
 # Compiling processes at most: past the longest chain of callees more add little.
 _MAX_PROCESSES = 8
 _CHILD_EXIT_SECONDS = 5.0
+
+
+# Interpreted copies of kernels (see interpreted()), and the threads that run them.
+_INTERPRETED = {}
+_INTERPRETING = threading.local()
 
 
 def record_dir() -> Path:
@@ -157,6 +168,65 @@ def load(method: str, with_model: bool) -> bool:
     _LOGGER.debug('loaded %d kernel signatures from the warm-up record %s',
                   sum(map(len, signatures.values())), path)
     return True
+
+
+def has_record(method: str, with_model: bool) -> bool:
+    """Return whether ``method`` has a record :func:`load` would use (a quick warm-up)."""
+    try:
+        with open(_path(method, with_model), 'rb') as stream:
+            return pickle.load(stream)['key'] == _key(method, with_model)
+    except Exception:  # noqa: B902 - a missing or broken record is no record
+        return False
+
+
+def interpreted(kernel: CPUDispatcher):
+    """
+    Return ``kernel``'s Python function, calling its callees' Python functions too.
+
+    The same source as the kernel, run by the interpreter: nothing compiles, at about
+    a hundredth of the speed (a Dubins length 70 us).  For the plans that must not wait
+    for a compile (:func:`~wism_planner.solver.first_aid_tour`).  Only for kernels in
+    the plain Python that numba compiles (no object-mode block, no intrinsic).
+    """
+    function = _INTERPRETED.get(kernel)
+    if function is None:
+        source = kernel.py_func
+        namespace = dict(source.__globals__)
+        function = python_types.FunctionType(source.__code__, namespace, source.__name__,
+                                             source.__defaults__, source.__closure__)
+        # Registered before its callees, which may call it back.
+        _INTERPRETED[kernel] = function
+        for name, value in source.__globals__.items():
+            if isinstance(value, CPUDispatcher):
+                namespace[name] = interpreted(value)
+    return function
+
+
+@contextlib.contextmanager
+def interpreting():
+    """
+    Within the block, :func:`runnable` gives this thread interpreted kernels.
+
+    numpy's floating-point warnings are off meanwhile: compiled, the kernels' 0 / 0 (a
+    NaN that the next step selects away) says nothing either.
+    """
+    before = getattr(_INTERPRETING, 'active', False)
+    _INTERPRETING.active = True
+    try:
+        with np.errstate(all='ignore'):
+            yield
+    finally:
+        _INTERPRETING.active = before
+
+
+def is_interpreting() -> bool:
+    """Return whether this thread is inside :func:`interpreting`."""
+    return getattr(_INTERPRETING, 'active', False)
+
+
+def runnable(kernel: CPUDispatcher):
+    """Return ``kernel``, or inside :func:`interpreting` its :func:`interpreted` copy."""
+    return interpreted(kernel) if is_interpreting() else kernel
 
 
 def write_hints(compiled: dict, path: Path = HINTS) -> None:

@@ -37,6 +37,7 @@ import numpy as np
 
 from .dtp import clamp_headings, free_intervals, solve_dtp, tour_poses
 from .dubins import check_turning_radius, dubins_lengths, TWO_PI
+from .kernel_cache import runnable
 from .validation import check_heading_intervals, check_points, check_pose
 
 #: The end modes besides an end pose (x, y, heading).
@@ -139,7 +140,7 @@ class Problem:
     def intervals(self) -> np.ndarray:
         """Return the (n, 2) heading intervals, free ones included."""
         if self.heading_intervals is None:
-            return free_intervals(self.n)
+            return runnable(free_intervals)(self.n)
         return self.heading_intervals.copy()
 
     def subset(self, keep) -> 'Problem':
@@ -197,7 +198,8 @@ class Problem:
             return np.mod(np.asarray(headings, dtype=np.float64), TWO_PI)
         bounds = self.heading_intervals[np.asarray(sequence)]
         # A copy: a read-only array (a Tour's) would be another signature of the kernel.
-        return clamp_headings(np.array(headings, dtype=np.float64), np.ascontiguousarray(bounds))
+        return runnable(clamp_headings)(np.array(headings, dtype=np.float64),
+                                        np.ascontiguousarray(bounds))
 
     def embed(self, sequence, headings):
         """
