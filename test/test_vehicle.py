@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 from support import brute_force, chain_of, child_processes, dense_optimum
-from wism_planner import plan_tour, solve_dtp
+from wism_planner import plan_tour, solve_dtp, solver
 from wism_planner.dubins import dubins_length
 from wism_planner.problem import Problem
-from wism_planner.solver import METHODS, warm_up
+from wism_planner.solver import first_aid_tour, METHODS, warm_up
 
 START = (0.3, -0.4, 2.0)
 END_POSE = (1.5, 1.0, 4.0)
@@ -313,3 +313,49 @@ def test_one_way_rows_are_driven_the_way_their_headings_point(end):
         legs = legs[:-1]
     row_by_row = sum(dubins_length(a, b) for a, b in legs)
     assert tour.cost <= row_by_row + 1e-9
+
+
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+@pytest.mark.parametrize('start', [None, START], ids=['no start', 'start'])
+@pytest.mark.parametrize('n, lkh', [(1, True), (2, True), (3, True), (40, True), (40, False)],
+                         ids=['1', '2', '3', '40', '40 without LKH'])
+def test_a_first_aid_plan_is_a_valid_path_of_every_shape(n, lkh, start, end, monkeypatch):
+    """Interpreted, no search: still the problem's path, its cost its legs' sum, in budget."""
+    if not lkh:
+        # A Hilbert curve's order instead.
+        monkeypatch.setattr(solver, 'lkh_available', lambda: False)
+    rng = np.random.default_rng(n)
+    points = rng.uniform(-3.0, 3.0, (n, 2))
+    tour = first_aid_tour(points, time_limit=1.0, start=start, end=end)
+    assert_path(tour)
+    assert tour.method == 'first-aid' and tour.stop_reason == 'done'
+    assert math.isnan(tour.lower_bound) and tour.warnings == (solver.FIRST_AID_WARNING,)
+    assert tour.elapsed <= 1.0 + 0.5
+
+
+@pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
+def test_a_first_aid_plan_keeps_intervals_duplicates_and_altitudes(end):
+    """Fixed, narrow and free headings, targets 0.01 apart and twins, z: all as plan_tour."""
+    rng = np.random.default_rng(3)
+    base = rng.uniform(-3.0, 3.0, (10, 2))
+    cluster = base[0] + 0.01 * np.arange(6)[:, None] * np.array([[1.0, 0.0]])
+    points = np.vstack([base, cluster, base[:3]])
+    intervals = np.column_stack([rng.uniform(0.0, TWO_PI, len(points)),
+                                 rng.choice([0.0, 0.4, TWO_PI], len(points))])
+    intervals[-3:] = intervals[:3]
+    tour = first_aid_tour(points, time_limit=1.0, start=START, end=end,
+                          heading_intervals=intervals)
+    assert_path(tour, intervals)
+    assert {duplicate for duplicate, _ in tour.merged} == {16, 17, 18}
+    lifted = first_aid_tour(np.column_stack([points, np.arange(len(points))]), time_limit=1.0,
+                            end=end)
+    assert lifted.sample(0.1).shape[1] == 4
+
+
+def test_a_large_first_aid_plan_keeps_its_budget():
+    """2000 targets in 0.5 s: the interpreted steps the budget cannot afford are left out."""
+    points = np.random.default_rng(5).uniform(-40.0, 40.0, (2000, 2))
+    started = time.perf_counter()
+    tour = first_aid_tour(points, time_limit=0.5, start=START, end='open')
+    assert time.perf_counter() - started <= 0.5 + 0.5
+    assert_path(tour)

@@ -55,9 +55,11 @@ import time
 import numpy as np
 
 from . import kernel_cache
-from .budget import Deadline
-from .dtp import CLOCK_IN_KERNEL, relative_gap
+from .baselines import bisector_headings
+from .budget import Deadline, StopReason
+from .dtp import CLOCK_IN_KERNEL, leg_heading_tour, relative_gap
 from .ea import check_seed
+from .etsp import _hilbert_order, etsp_sequence, lkh_available, start_at_zero
 from .exact import MAX_TARGETS
 from .exact_search import improve_tour
 from .methods import Run
@@ -70,11 +72,25 @@ from .tour import PlanProgress, TICK_SECONDS, Tour
 from .validation import check_positive_number
 
 __all__ = ['check_plan_options', 'DEFAULT_METHOD', 'DEFAULT_TIME_LIMIT', 'EA_METHODS',
-           'FitnessParameters', 'is_warm', 'MemeticParameters', 'method_options',
+           'first_aid_tour', 'FitnessParameters', 'is_warm', 'MemeticParameters', 'method_options',
            'METHOD_PHASES', 'METHODS', 'PHASES', 'plan_tour', 'PlanParameters', 'PlanProgress',
            'SearchLimits', 'SURROGATE_METHODS', 'TICK_SECONDS', 'Tour', 'warm_up']
 
 _LOG = logging.getLogger('wism_planner')
+
+# A first-aid plan's interpreted kernels (kernel_cache.interpreted): about this many
+# seconds per Dubins length; the leg-direction headings take 9 per target, the path's best
+# cut and direction 6 per target; each is left out when it would take more than this share
+# of the budget.  LKH gets this share of the budget where it needs at most that (about
+# this many seconds per target, and at least the child's start).
+_INTERPRETED_SECONDS_PER_LEG = 1e-4
+_FIRST_AID_SHARE = 0.25
+_FIRST_AID_LKH_SHARE = 0.5
+_FIRST_AID_LKH_SECONDS_PER_TARGET = 1e-3
+_FIRST_AID_LKH_SECONDS = 0.1
+#: What a first-aid plan's ``warnings`` say.
+FIRST_AID_WARNING = ('a first-aid plan (no search, no compiled kernel yet): the Euclidean '
+                     'order of LKH or a Hilbert curve, headings along its legs')
 
 
 def _merge_duplicates(points, intervals=None):
@@ -239,6 +255,72 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
                 stop_reason=run.stop_reason, parameters=run.parameters, merged=merged,
                 warnings=tuple(run.warnings), search_stop_reason=run.search_reason,
                 final_stop_reason=run.final_reason, history=tuple(run.history),
+                start=problem.start, end=problem.end,
+                heading_intervals=problem.heading_intervals, altitudes=problem.altitudes)
+
+
+def first_aid_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=None,
+                   end='closed', heading_intervals=None) -> Tour:
+    """
+    Plan a valid path at once, without compiling anything: for when kernels still compile.
+
+    The same problem and arguments as :func:`plan_tour` (no method, no search): LKH's
+    Euclidean order (a Hilbert curve's without LKH or time for it), the headings of the
+    best tour over each target's leg directions (chord bisectors where the budget is
+    short), moved into their intervals, and the path's best cut and direction where
+    the budget allows.  Every kernel runs interpreted
+    (:func:`~wism_planner.kernel_cache.interpreted`), about a hundred times slower than
+    compiled but with nothing to compile: the node plans with it while a method's
+    kernels compile (a first start after an install or an upgrade).  On the same sets, 2.0
+    (n = 25) and 2.3 (n = 100) times as long as ``awism-ea``'s 1 s paths
+    (``benchmarks/service.py`` on an empty cache); no lower bound (NaN); stop reason
+    ``DONE``; ``warnings`` holds :data:`FIRST_AID_WARNING`.
+
+    :raises ValueError: as :func:`plan_tour` does, for the same arguments.
+    """
+    t0 = time.perf_counter()
+    problem = Problem(points, turning_radius, start, end, heading_intervals)
+    limit = check_positive_number(time_limit, 'time_limit')
+    deadline = Deadline(limit, start=t0)
+    keep, merged = _merge_duplicates(problem.points, problem.heading_intervals)
+    unique = problem.subset(keep)
+    n = unique.n
+    r = unique.turning_radius
+
+    def affordable(legs):
+        return _INTERPRETED_SECONDS_PER_LEG * legs <= _FIRST_AID_SHARE * deadline.remaining()
+
+    with kernel_cache.interpreting():
+        sequence = None
+        if n > 3 and lkh_available() and _FIRST_AID_LKH_SHARE * deadline.remaining() >= \
+                max(_FIRST_AID_LKH_SECONDS_PER_TARGET * n, _FIRST_AID_LKH_SECONDS):
+            sequence = etsp_sequence(unique.points, deadline=deadline.share(
+                _FIRST_AID_LKH_SHARE))
+        if sequence is None:
+            sequence = np.arange(n) if n <= 3 else start_at_zero(
+                kernel_cache.interpreted(_hilbert_order)(np.ascontiguousarray(unique.points)))
+        if n == 1:
+            headings = unique.intervals()[:, 0] % (2.0 * math.pi)
+        elif n > 2 and affordable(9 * n):
+            headings = np.empty(n)
+            kernel_cache.interpreted(leg_heading_tour)(
+                np.ascontiguousarray(unique.points[sequence] / r), True, headings)
+        else:
+            headings = bisector_headings(unique.points, sequence)
+        if (not unique.closed or unique.start is not None) and affordable(6 * n):
+            sequence, headings, cost = unique.embed(sequence, headings)
+        else:
+            headings = unique.clamp(sequence, headings)
+            cost = unique.path_length(sequence, headings)
+    full_sequence, full_headings = _expand(sequence, headings, keep, merged,
+                                           rotate=problem.closed and problem.start is None)
+    for array in (full_sequence, full_headings):
+        array.flags.writeable = False
+    return Tour(points=problem.points, sequence=full_sequence, headings=full_headings,
+                cost=float(cost), lower_bound=math.nan, gap=math.nan, estimate=math.nan,
+                evaluations=0, generations=0, elapsed=time.perf_counter() - t0,
+                method='first-aid', turning_radius=r, time_limit=limit,
+                stop_reason=StopReason.DONE, merged=merged, warnings=(FIRST_AID_WARNING,),
                 start=problem.start, end=problem.end,
                 heading_intervals=problem.heading_intervals, altitudes=problem.altitudes)
 
