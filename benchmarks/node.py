@@ -20,8 +20,10 @@ process, the probe, waits for its "ready" and publishes one target set of each
 ``--sizes`` (random, d = 1), then, with ``--methods``, sets ``method`` through the node's
 parameter service and publishes a 50-target set for each.  Prints, per set, the seconds
 from publishing it to the arrival of its ``path`` and ``markers`` (received serialized:
-the probe's own deserialization is not counted) and its status's stop reason.  With an
-empty numba cache (``NUMBA_CACHE_DIR=$(mktemp -d)``) "ready" includes the compile.
+the probe's own deserialization is not counted), its status's stop reason and method.
+With an empty numba cache (``NUMBA_CACHE_DIR=$(mktemp -d)``, its warm-up records there too)
+the node is ready at once and the sets get first-aid paths (method ``first-aid``) while its
+method compiles.
 ``--odom-rate`` streams the vehicle's odometry to the node meanwhile, as a robot stack does
 (its pose is not planned from: ``use_start`` stays off).
 
@@ -122,7 +124,7 @@ def main():
         values = {v.key: v.value for v in inbox['status'][-1][1].values}
         return (f'path {inbox["path"][-1][0] - sent:6.3f} s, markers '
                 f'{inbox["markers"][-1][0] - sent:6.3f} s, stop reason '
-                f'{values.get("stop_reason", "-")}')
+                f'{values.get("stop_reason", "-")}, method {values.get("method", "-")}')
 
     try:
         spin_until(lambda: inbox['ready'], 600.0)

@@ -13,9 +13,13 @@
 # limitations under the License.
 
 
+import json
 import math
+import os
 from pathlib import Path
 import re
+import subprocess
+import sys
 import threading
 import time
 
@@ -438,3 +442,48 @@ def test_bound_time_adds_a_proven_bound_after_the_plan(service):
     svc.submit(points, 'map')
     wait_idle(svc)
     assert [outcome(s) for s in recorder.statuses[2:]] == ['planned']
+
+
+# A service whose warm-up has no record (numba's cache warm, the record folder empty: the
+# slow warm-up that plans every branch): the first set gets a first-aid path, then the
+# method plans it again.  Prints every status and log line.
+_WITHOUT_RECORD = r"""
+import json, threading, time
+import numpy as np
+from wism_planner.service import PlanningService
+
+statuses, logs = [], []
+two = threading.Event()
+def on_status(status):
+    statuses.append([status.level, status.message, status.values.get('method'),
+                     status.values.get('targets'), float(status.values['cost'])])
+    if len(statuses) == 2:
+        two.set()
+service = PlanningService({'time_limit': 0.5, 'seed': 1}, on_status=on_status,
+                          on_log=lambda level, message: logs.append([level, message]))
+service.start()
+while not service.ready:
+    time.sleep(0.01)
+service.submit(np.random.default_rng(2).uniform(0.0, 6.0, (30, 2)))
+two.wait(300.0)
+service.shutdown()
+print(json.dumps({'statuses': statuses, 'logs': logs}))
+"""
+
+
+def test_a_set_planned_first_aid_is_planned_again_once_the_method_is_warm(tmp_path):
+    """First-aid while the method warms up, then the same set by the method, unasked."""
+    env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(tmp_path))
+    result = subprocess.run([sys.executable, '-c', _WITHOUT_RECORD], capture_output=True,
+                            text=True, timeout=600, env=env)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    first, second = report['statuses']
+    assert first[:4] == ['warn', 'planned (1 warnings)', 'first-aid', '30']
+    assert second[2:4] == ['awism-ea', '30'] and second[0] == \
+        ('warn' if planned_warnings(second[1]) else 'ok')
+    messages = [message for _, message in report['logs']]
+    assert any(message.startswith('ready: first-aid paths until awism-ea') for message in
+               messages)
+    assert any('again with awism-ea: its path was first-aid' in message for message in
+               messages)

@@ -388,3 +388,76 @@ def test_bad_input_is_refused_before_any_kernel_loads():
         assert name in error, (name, error)
     assert report['code'] == 2 and report['held'] == 0, report
     assert 'time_limit' in result.stderr
+
+
+# On an empty numba cache: first-aid plans of every shape, sampled, then a service that
+# starts cold.  Prints the kernels compiled before the service (numba's events and
+# statistics), the cache's files then, and what the service did.
+_COLD = _SIGNATURES + r"""
+import json, os, sys, threading, time
+import numba, numba.core.event, numpy as np
+from wism_planner import kernel_cache
+from wism_planner.problem import tolerance_intervals
+from wism_planner.service import PlanningService
+from wism_planner.solver import first_aid_tour, is_warm
+
+rng = np.random.default_rng(3)
+with numba.core.event.install_recorder('numba:compile') as compile_events:
+    for n in (1, 2, 3, 5, 40):
+        points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
+        headings = rng.uniform(0.0, 6.0, n)
+        for keywords in ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},
+                         {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
+                         {'heading_intervals': tolerance_intervals(headings, 0.3)},
+                         {'heading_intervals': tolerance_intervals(headings, 0.0)}):
+            tour = first_aid_tour(points, time_limit=0.5, **keywords)
+            with kernel_cache.interpreting():
+                tour.sample(0.2)
+        first_aid_tour(np.vstack([points, points[:2]]), time_limit=0.5)
+compiled = sorted({event.data['dispatcher'].py_func.__qualname__
+                   for _, event in compile_events.buffer})
+# (numba makes its folders when the kernels are defined; a compile writes files there.)
+files = sorted(name for _, _, names in os.walk(os.environ['NUMBA_CACHE_DIR']) for name in names)
+signatures_held = {name: held for name, held in signatures().items() if held}
+statuses, done = [], threading.Event()
+def on_status(status):
+    statuses.append([status.level, status.message, status.values.get('method'),
+                     float(status.values.get('elapsed', 'nan'))])
+    done.set()
+service = PlanningService({'time_limit': 1.0, 'seed': 1}, on_status=on_status)
+started = time.perf_counter()
+service.start()
+while not service.ready:
+    time.sleep(0.01)
+ready = time.perf_counter() - started
+warm_at_ready = is_warm('awism-ea')
+service.submit(rng.uniform(0.0, 6.0, (30, 2)))
+done.wait(30.0)
+stopping = time.perf_counter()
+service.shutdown()
+print(json.dumps({'compiled': compiled, 'files': files, 'held': signatures_held,
+                  'ready': ready, 'warm_at_ready': warm_at_ready, 'statuses': statuses,
+                  'shutdown': time.perf_counter() - stopping}))
+"""
+
+
+def test_first_aid_plans_compile_nothing_and_a_cold_service_answers_with_them(tmp_path):
+    """
+    On an empty numba cache first-aid paths compile nothing; a service answers with them.
+
+    numba judges the first part (every shape): no compile event, no signature held, no file
+    in the cache.  The service is ready at once and plans a set first-aid while its method
+    compiles.
+    """
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), WISM_PLANNER_CACHE_DIR=str(tmp_path))
+    result = subprocess.run([sys.executable, '-c', _COLD], capture_output=True, text=True,
+                            timeout=300, env=env)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    assert report['compiled'] == [] and report['held'] == {} and report['files'] == []
+    # Ready long before the compile could end (about a minute on two cores).
+    assert report['warm_at_ready'] is False and report['ready'] < 20.0
+    (level, message, method, elapsed), = report['statuses']
+    assert (level, message, method) == ('warn', 'planned (1 warnings)', 'first-aid')
+    assert elapsed <= 1.0 + 0.5
+    assert report['shutdown'] < 10.0

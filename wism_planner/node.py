@@ -121,7 +121,8 @@ class WismPlannerNode(Node):
                                     callbacks[endpoint.name])
         self._service.start()
         self.get_logger().info('loading the planner kernels (numba) in the background; '
-                               'target sets that arrive meanwhile are queued')
+                               'target sets that arrive meanwhile are queued (where the '
+                               'kernels must compile first, they get first-aid paths)')
 
     # Parameters.
 

@@ -34,12 +34,12 @@ import traceback
 
 import numpy as np
 
-from . import etsp
+from . import etsp, kernel_cache
 from .bound import dtsp_lower_bound
 from .problem import tolerance_intervals
 from .replan import match_targets, seedable
-from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, is_warm, METHODS, plan_tour,
-                     PlanParameters, warm_up)
+from .solver import (DEFAULT_METHOD, DEFAULT_TIME_LIMIT, first_aid_tour, is_warm, METHODS,
+                     plan_tour, PlanParameters, warm_up)
 from .surrogate import load_model
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
@@ -53,6 +53,12 @@ _SECONDS_PER_TARGET = 0.01
 _OUTPUT_SECONDS_PER_TARGET = 6e-5
 _OUTPUT_SHARE = 0.25
 _OUTPUT_SMOOTHING = 0.5
+# A first-aid path is sampled interpreted (measured alone 90 us a leg and 11 us a pose;
+# about twice that beside the compile): its poses may take this share of time_limit, and
+# its legs and poses are kept from the plan's budget (at most half of it).
+_FIRST_AID_SECONDS_PER_LEG = 1.5e-4
+_FIRST_AID_SECONDS_PER_POSE = 2e-5
+_FIRST_AID_PATH_SHARE = 0.2
 
 
 @dataclass(frozen=True)
@@ -217,7 +223,11 @@ class PlanningService:
         (cancelled), rejected or failed.
     :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
         before the first real request (which waits for it, queued; its budget starts
-        when planning can start).
+        when planning can start).  Where that means compiling (no warm-up record: a
+        first start after an install or an upgrade) the service is ready at once and
+        plans first-aid paths (:func:`~wism_planner.solver.first_aid_tour`, a warning in
+        each status) while the method's kernels compile beside them; once they are in,
+        the last set planned so is planned again by the method.
     :raises ValueError: on invalid parameters; :class:`~wism_planner.surrogate.ModelFileError`
         when ``model_path`` names no readable model.
     """
@@ -247,6 +257,8 @@ class PlanningService:
         # Methods whose kernels load in the background, and the last method planned with.
         self._loading = set()
         self._warm_method = None
+        # The last request planned first-aid (None once a method planned after it).
+        self._first_aid = None
         self._cancel = threading.Event()
         # Whether the lower bound of the last plan (bound_time) is being proven.
         self._bounding = False
@@ -308,6 +320,30 @@ class PlanningService:
         finally:
             with self._lock:
                 self._loading.discard(method)
+                again = self._again()
+            self._log_again(again)
+
+    def _again(self):
+        """
+        Queue the last first-aid set again once its method is warm; return it, or None.
+
+        Only when nothing else is planned or queued; called under the lock.
+        """
+        request = self._first_aid
+        if request is None or not is_warm(request.parameters['method']) or self._stopping or \
+                self._pending is not None or self._current is not None or \
+                self._waiting is not None:
+            return None
+        self._first_aid = None
+        # Its whole budget again, from now.
+        self._pending = replace(request, received=time.perf_counter())
+        self._lock.notify_all()
+        return request
+
+    def _log_again(self, request):
+        if request is not None:
+            self._log('info', f'planning the last target set ({len(request.points)} targets) '
+                      f'again with {request.parameters["method"]}: its path was first-aid')
 
     def check_parameters(self, values: dict) -> None:
         """Raise ValueError if applying ``values`` would give an invalid set."""
@@ -459,12 +495,22 @@ class PlanningService:
         if not etsp.lkh_available():
             # Once, here: every plan would otherwise carry it (rosdep has no key for elkai).
             self._log('warning', f'{etsp.LKH_MISSING}; in a colcon workspace: pip install elkai')
-        if self._warm_up:
+        method, model = self._parameters['method'], self._parameters['model_path'] or None
+        if self._warm_up and not is_warm(method) and \
+                not kernel_cache.has_record(method, model is not None):
+            # Warming up would compile: sets get first-aid paths meanwhile.
+            with self._lock:
+                self._loading.add(method)
+            threading.Thread(target=self._load, args=(method,), daemon=True,
+                             name=f'wism_planner warm-up {method}').start()
+            self._log('info', f'ready: first-aid paths until {method} has compiled its '
+                      'kernels (a first start after an install or an upgrade: about a '
+                      'minute on two cores)')
+        elif self._warm_up:
             try:
-                seconds = warm_up(self._parameters['method'],
-                                  self._parameters['model_path'] or None)
+                seconds = warm_up(method, model)
                 self._log('info', f'ready (kernels loaded in {seconds:.1f} s)')
-                self._warm_method = self._parameters['method']
+                self._warm_method = method
             except Exception as error:  # noqa: B902 - the node must survive a broken model
                 self._log('error', f'warm-up failed: {error}')
         self._ready_at = time.perf_counter()
@@ -495,23 +541,31 @@ class PlanningService:
     def _plan(self, request):
         p = request.parameters
         n = len(request.points)
-        if not is_warm(p['method']) and self._warm_method is not None:
+        first_aid = False
+        if not is_warm(p['method']):
             with self._lock:
                 loading = p['method'] in self._loading
-            if loading:
+            if loading and self._warm_method is not None:
                 self._log('info', f'method {p["method"]} is still loading its kernels: this '
                           f'set is planned with {self._warm_method}')
                 p = {**p, 'method': self._warm_method}
+            elif loading:
+                first_aid = True
         # A set queued during the warm-up gets its whole budget from when planning can
         # start; otherwise the budget counts from its receipt.
         start = max(request.received, self._ready_at)
         budget = p['time_limit'] - (time.perf_counter() - start)
         budget -= min(self._output_per_target * n, _OUTPUT_SHARE * budget)
+        first_aid_poses = min(p['max_path_poses'], int(
+            _FIRST_AID_PATH_SHARE * p['time_limit'] / _FIRST_AID_SECONDS_PER_POSE))
+        if first_aid:
+            budget -= min(_FIRST_AID_SECONDS_PER_LEG * n +
+                          _FIRST_AID_SECONDS_PER_POSE * first_aid_poses, 0.5 * budget)
         if budget <= 0.0:
             budget = 1e-3
         self._log('info', f'planning {n} targets in frame {request.frame_id!r}: budget '
                   f'{budget:.3f} s of time_limit {p["time_limit"]:g} s, method '
-                  f'{p["method"]}')
+                  f'{"first-aid (" + p["method"] + " compiling)" if first_aid else p["method"]}')
         if n > 3 and p['time_limit'] < _SECONDS_PER_TARGET * n:
             self._log('warning', f'{n} targets in {p["time_limit"]:g} s is a tight budget '
                       f'(about {_SECONDS_PER_TARGET * n:g} s or more gives a good '
@@ -546,16 +600,19 @@ class PlanningService:
         if p['use_target_headings'] and request.headings is not None:
             tolerance = p['heading_tolerance']
             intervals = tolerance_intervals(request.headings, tolerance)
-        self._warm_method = p['method']
+        problem = {'turning_radius': p['turning_radius'],
+                   'start': poses['start'][0] if 'start' in poses else None,
+                   'end': poses['end'][0] if 'end' in poses else p['end'],
+                   'heading_intervals': intervals}
         try:
-            tour = plan_tour(request.points, time_limit=budget,
-                             turning_radius=p['turning_radius'],
-                             start=poses['start'][0] if 'start' in poses else None,
-                             end=poses['end'][0] if 'end' in poses else p['end'],
-                             heading_intervals=intervals, initial=initial, method=p['method'],
-                             seed=None if p['seed'] < 0 else p['seed'],
-                             parameters=plan_parameters(p), on_progress=on_progress,
-                             should_stop=self._cancel.is_set)
+            if first_aid:
+                tour = first_aid_tour(request.points, time_limit=budget, **problem)
+            else:
+                self._warm_method = p['method']
+                tour = plan_tour(request.points, time_limit=budget, initial=initial,
+                                 method=p['method'], seed=None if p['seed'] < 0 else p['seed'],
+                                 parameters=plan_parameters(p), on_progress=on_progress,
+                                 should_stop=self._cancel.is_set, **problem)
         except ValueError as error:
             self._log('error', f'target set rejected: {error}')
             self._status('error', f'rejected: {error}', targets=n, frame_id=request.frame_id)
@@ -566,7 +623,12 @@ class PlanningService:
         for warning in tour.warnings:
             self._log('warning', warning)
         output_start = time.perf_counter()
-        poses = self._path(tour, p)
+        if first_aid:
+            # Sampled interpreted too (nothing may compile), into fewer poses.
+            with kernel_cache.interpreting():
+                poses = self._path(tour, {**p, 'max_path_poses': first_aid_poses})
+        else:
+            poses = self._path(tour, p)
         with self._lock:
             # Decided under the lock cancel() takes: either it came first and nothing is
             # delivered, or this run is no longer current and cancel() answers False.
@@ -574,10 +636,12 @@ class PlanningService:
             preempted = self._pending is not None
             if not cancelled:
                 self._current = None
-                # Still busy, without a gap, while the bound is proven.
-                self._bounding = p['bound_time'] > 0.0 and tour.problem().plain
+                # Still busy, without a gap, while the bound is proven (it compiles: not
+                # beside a first-aid path).
+                self._bounding = p['bound_time'] > 0.0 and tour.problem().plain and \
+                    not first_aid
         elapsed = time.perf_counter() - request.received
-        values = {'targets': n, 'frame_id': request.frame_id, 'method': p['method'],
+        values = {'targets': n, 'frame_id': request.frame_id, 'method': tour.method,
                   'elapsed': f'{elapsed:.3f}', 'start': tour.start, 'end': tour.end,
                   'initial': 'fresh' if initial is None else 'warm: the last tour'}
         if cancelled:
@@ -587,13 +651,21 @@ class PlanningService:
                          else 'cancelled', **values)
             return
         self.completed += 1
-        self._last_tour = (tour, request.frame_id)
+        with self._lock:
+            # A first-aid path is no start for a warm one; the method plans its set again.
+            self._first_aid = request if first_aid else None
+            again = self._again()
+        self._log_again(again)
+        if not first_aid:
+            self._last_tour = (tour, request.frame_id)
         try:
             self._on_result(request, tour, poses)
         except Exception:  # noqa: B902 - a failed publish must not stop planning
             self._log('error', 'publishing the tour failed:\n' + traceback.format_exc())
-        measured = (time.perf_counter() - output_start) / n
-        self._output_per_target += _OUTPUT_SMOOTHING * (measured - self._output_per_target)
+        if not first_aid:
+            # (A first-aid path is sampled interpreted: not what the method's will take.)
+            measured = (time.perf_counter() - output_start) / n
+            self._output_per_target += _OUTPUT_SMOOTHING * (measured - self._output_per_target)
         self._status('warn' if tour.warnings else 'ok',
                      'planned' + (f' ({len(tour.warnings)} warnings)' if tour.warnings else ''),
                      **values, cost=tour.cost, lower_bound=tour.lower_bound, gap=tour.gap,
@@ -606,7 +678,7 @@ class PlanningService:
                   f'{tour.stop_reason}')
         if self._bounding:
             self._bound(tour, p['bound_time'], values)
-        elif p['bound_time'] > 0.0:
+        elif p['bound_time'] > 0.0 and not first_aid:
             self._log('info', 'bound_time: the lower bound covers closed tours with free '
                       'headings only; this plan has poses or target headings')
 
