@@ -392,7 +392,7 @@ def test_a_method_change_loads_in_the_background_and_switches_once_ready(service
     release = threading.Event()
     loaded = set()
 
-    def slow_warm_up(method, model=None):
+    def slow_warm_up(method, model=None, on_compile=None):
         # A compile that lasts until released.
         release.wait(60.0)
         loaded.add(method)
@@ -444,13 +444,21 @@ def test_bound_time_adds_a_proven_bound_after_the_plan(service):
     assert [outcome(s) for s in recorder.statuses[2:]] == ['planned']
 
 
-# A service whose warm-up has no record (numba's cache warm, the record folder empty: the
-# slow warm-up that plans every branch): the first set gets a first-aid path, then the
-# method plans it again.  Prints every status and log line.
+# A service whose warm-up finds numba's cache lacking (its probe is made to miss: the
+# kernels are all there, so the warm-up, which has no record either, takes seconds, not a
+# compile's minute): the first set gets a first-aid path, then the method plans it again.
+# Prints every status and log line.
 _WITHOUT_RECORD = r"""
 import json, threading, time
 import numpy as np
+from wism_planner import kernel_cache
 from wism_planner.service import PlanningService
+
+precompile = kernel_cache.precompile
+def missing(method, path=kernel_cache.HINTS, on_compile=None):
+    on_compile()
+    return precompile(method, path)
+kernel_cache.precompile = missing
 
 statuses, logs = [], []
 two = threading.Event()
@@ -472,7 +480,7 @@ print(json.dumps({'statuses': statuses, 'logs': logs}))
 
 
 def test_a_set_planned_first_aid_is_planned_again_once_the_method_is_warm(tmp_path):
-    """First-aid while the method warms up, then the same set by the method, unasked."""
+    """First-aid while the method would compile, then the same set by the method, unasked."""
     env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(tmp_path))
     result = subprocess.run([sys.executable, '-c', _WITHOUT_RECORD], capture_output=True,
                             text=True, timeout=600, env=env)

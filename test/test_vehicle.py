@@ -359,3 +359,14 @@ def test_a_large_first_aid_plan_keeps_its_budget():
     tour = first_aid_tour(points, time_limit=0.5, start=START, end='open')
     assert time.perf_counter() - started <= 0.5 + 0.5
     assert_path(tour)
+
+
+def test_a_first_aid_plan_stops_its_lkh_child_on_should_stop():
+    """A stop while LKH runs ends it at once: a valid path still, no child left."""
+    points = np.random.default_rng(6).uniform(-30.0, 30.0, (1500, 2))
+    started = time.perf_counter()
+    tour = first_aid_tour(points, time_limit=60.0,
+                          should_stop=lambda: time.perf_counter() - started > 0.3)
+    assert time.perf_counter() - started <= 0.3 + 2.0
+    assert_path(tour)
+    assert child_processes() == []

@@ -170,15 +170,6 @@ def load(method: str, with_model: bool) -> bool:
     return True
 
 
-def has_record(method: str, with_model: bool) -> bool:
-    """Return whether ``method`` has a record :func:`load` would use (a quick warm-up)."""
-    try:
-        with open(_path(method, with_model), 'rb') as stream:
-            return pickle.load(stream)['key'] == _key(method, with_model)
-    except Exception:  # noqa: B902 - a missing or broken record is no record
-        return False
-
-
 def interpreted(kernel: CPUDispatcher):
     """
     Return ``kernel``'s Python function, calling its callees' Python functions too.
@@ -325,24 +316,22 @@ def _probes(entries: list) -> list:
     return [cheapest] if own == cheapest else [cheapest, own]
 
 
-def precompile(method: str, path: Path = HINTS) -> bool:
+def precompile(method: str, path: Path = HINTS, on_compile=None) -> bool:
     """
     Compile ``method``'s hinted kernels on every core when numba's cache lacks them.
 
     Returns whether child processes compiled: False on a warm cache (the probes load
     from it: the cheapest hinted kernel, and the cheapest of those fewest other methods
-    share), on one core, or without hints.  A kernel goes to a child once the hinted
+    share), on one core, or without hints.  ``on_compile`` is called once a probe
+    missed, before anything else compiles.  A kernel goes to a child once the hinted
     kernels its source calls are compiled, so that no child compiles them again; a
     kernel in the cache only loads there.  Children that fail or die only leave their
     kernels to the caller's warm-up.
     """
     entries = _hinted(method, path)
-    processes = min(compile_processes(), len(entries) - 1)
-    if processes < 2:
-        return False
     probed = []
     try:
-        for probe in _probes(entries):
+        for probe in _probes(entries) if entries else ():
             probed.append(probe)
             if _compile_entry(entries[probe]):
                 break
@@ -350,6 +339,11 @@ def precompile(method: str, path: Path = HINTS) -> bool:
             return False
     except Exception as error:  # noqa: B902 - stale hints only cost the speed-up
         _LOGGER.debug('kernel hints %s not used: %r', path, error)
+        return False
+    if on_compile is not None:
+        on_compile()
+    processes = min(compile_processes(), len(entries) - 1)
+    if processes < 2:
         return False
     _LOGGER.info('compiling the kernels of %s on %d processes (the numba cache lacks them: '
                  'a fresh install, an upgrade or a first use; once only)', method, processes)

@@ -223,8 +223,8 @@ class PlanningService:
         (cancelled), rejected or failed.
     :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
         before the first real request (which waits for it, queued; its budget starts
-        when planning can start).  Where that means compiling (no warm-up record: a
-        first start after an install or an upgrade) the service is ready at once and
+        when planning can start).  Where that means compiling (numba's cache lacks
+        the kernels: a first start after an install or an upgrade) the service is ready at once and
         plans first-aid paths (:func:`~wism_planner.solver.first_aid_tour`, a warning in
         each status) while the method's kernels compile beside them; once they are in,
         the last set planned so is planned again by the method.
@@ -309,14 +309,33 @@ class PlanningService:
                                  name=f'wism_planner warm-up {method}').start()
             return dict(self._parameters)
 
-    def _load(self, method):
+    def _load(self, method, on_compile=None, first=False):
+        """
+        Warm ``method`` up (:func:`warm_up`, ``on_compile`` as there); log when it is ready.
+
+        ``first``: the start-up's warm-up, which says "ready" itself unless it compiled.
+        """
         started = time.perf_counter()
+        compiled = []
+
+        def compiling():
+            compiled.append(True)
+            if on_compile is not None:
+                on_compile()
+
         try:
-            warm_up(method, self._parameters['model_path'] or None)
-            self._log('info', f'method {method} ready (kernels loaded in '
-                      f'{time.perf_counter() - started:.1f} s)')
+            warm_up(method, self._parameters['model_path'] or None, on_compile=compiling)
+            seconds = time.perf_counter() - started
+            if first and not compiled:
+                self._log('info', f'ready (kernels loaded in {seconds:.1f} s)')
+            else:
+                self._log('info', f'method {method} ready (kernels loaded in {seconds:.1f} s)')
+            with self._lock:
+                if self._warm_method is None:
+                    self._warm_method = method
         except Exception as error:  # noqa: B902 - a failed warm-up leaves the old method
-            self._log('error', f'warm-up of method {method} failed: {error}')
+            self._log('error', f'warm-up failed: {error}' if first else
+                      f'warm-up of method {method} failed: {error}')
         finally:
             with self._lock:
                 self._loading.discard(method)
@@ -495,24 +514,23 @@ class PlanningService:
         if not etsp.lkh_available():
             # Once, here: every plan would otherwise carry it (rosdep has no key for elkai).
             self._log('warning', f'{etsp.LKH_MISSING}; in a colcon workspace: pip install elkai')
-        method, model = self._parameters['method'], self._parameters['model_path'] or None
-        if self._warm_up and not is_warm(method) and \
-                not kernel_cache.has_record(method, model is not None):
-            # Warming up would compile: sets get first-aid paths meanwhile.
+        if self._warm_up:
+            # The warm-up runs beside this thread, which waits for it unless it has to
+            # compile (numba's cache lacks the method's kernels: a first start after an
+            # install or an upgrade): then sets get first-aid paths meanwhile.
+            method = self._parameters['method']
+            decided = threading.Event()
             with self._lock:
                 self._loading.add(method)
-            threading.Thread(target=self._load, args=(method,), daemon=True,
-                             name=f'wism_planner warm-up {method}').start()
-            self._log('info', f'ready: first-aid paths until {method} has compiled its '
-                      'kernels (a first start after an install or an upgrade: about a '
-                      'minute on two cores)')
-        elif self._warm_up:
-            try:
-                seconds = warm_up(method, model)
-                self._log('info', f'ready (kernels loaded in {seconds:.1f} s)')
-                self._warm_method = method
-            except Exception as error:  # noqa: B902 - the node must survive a broken model
-                self._log('error', f'warm-up failed: {error}')
+            loader = threading.Thread(target=self._load, args=(method, decided.set, True),
+                                      daemon=True, name=f'wism_planner warm-up {method}')
+            loader.start()
+            while loader.is_alive() and not decided.wait(0.01):
+                pass
+            if decided.is_set():
+                self._log('info', f'ready: first-aid paths until {method} has compiled its '
+                          'kernels (a first start after an install or an upgrade: about a '
+                          'minute on two cores)')
         self._ready_at = time.perf_counter()
         self._ready.set()
         while True:
@@ -606,7 +624,8 @@ class PlanningService:
                    'heading_intervals': intervals}
         try:
             if first_aid:
-                tour = first_aid_tour(request.points, time_limit=budget, **problem)
+                tour = first_aid_tour(request.points, time_limit=budget,
+                                      should_stop=self._cancel.is_set, **problem)
             else:
                 self._warm_method = p['method']
                 tour = plan_tour(request.points, time_limit=budget, initial=initial,

@@ -260,7 +260,7 @@ def plan_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=N
 
 
 def first_aid_tour(points, *, time_limit: float, turning_radius: float = 1.0, start=None,
-                   end='closed', heading_intervals=None) -> Tour:
+                   end='closed', heading_intervals=None, should_stop=None) -> Tour:
     """
     Plan a valid path at once, without compiling anything: for when kernels still compile.
 
@@ -274,14 +274,16 @@ def first_aid_tour(points, *, time_limit: float, turning_radius: float = 1.0, st
     kernels compile (a first start after an install or an upgrade).  On the same sets, 2.0
     (n = 25) and 2.3 (n = 100) times as long as ``awism-ea``'s 1 s paths
     (``benchmarks/service.py`` on an empty cache); no lower bound (NaN); stop reason
-    ``DONE``; ``warnings`` holds :data:`FIRST_AID_WARNING`.
+    ``DONE``; ``warnings`` holds :data:`FIRST_AID_WARNING`.  ``should_stop`` (True: stop)
+    is polled while LKH runs, which it ends; the rest takes milliseconds per hundred
+    targets.
 
     :raises ValueError: as :func:`plan_tour` does, for the same arguments.
     """
     t0 = time.perf_counter()
     problem = Problem(points, turning_radius, start, end, heading_intervals)
     limit = check_positive_number(time_limit, 'time_limit')
-    deadline = Deadline(limit, start=t0)
+    deadline = Deadline(limit, should_stop, start=t0)
     keep, merged = _merge_duplicates(problem.points, problem.heading_intervals)
     unique = problem.subset(keep)
     n = unique.n
@@ -364,7 +366,7 @@ def is_warm(method: str) -> bool:
     return method in _WARM
 
 
-def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
+def warm_up(method: str = DEFAULT_METHOD, model=None, on_compile=None) -> float:
     """
     Compile or load the kernels ``method`` uses, on tiny instances; returns seconds.
 
@@ -374,7 +376,8 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
     record of their signatures (:mod:`~wism_planner.kernel_cache`), loading those does.
     On an empty cache, child processes on every core compile the method's kernels first
     (:func:`~wism_planner.kernel_cache.precompile`).  :func:`plan_tour` calls it before
-    its clock starts when a method is not warm yet.
+    its clock starts when a method is not warm yet.  ``on_compile`` is called once the
+    warm-up finds that numba's cache lacks the method's kernels, before it compiles them.
     """
     t0 = time.perf_counter()
     options = {} if method in ('aa', 'sa') else {'seed': 0, 'k_max': 8}
@@ -387,7 +390,7 @@ def warm_up(method: str = DEFAULT_METHOD, model=None) -> float:
         try:
             recorded = kernel_cache.load(method, model is not None)
             if not recorded:
-                kernel_cache.precompile(method)
+                kernel_cache.precompile(method, on_compile=on_compile)
             tour = None
             # With the record's kernels loaded, the first plan does what else is done once
             # per process (imports, the default model), the second, where the exact
