@@ -455,9 +455,9 @@ from wism_planner import kernel_cache
 from wism_planner.service import PlanningService
 
 precompile = kernel_cache.precompile
-def missing(method, path=kernel_cache.HINTS, on_compile=None):
+def missing(method, path=kernel_cache.HINTS, on_compile=None, **options):
     on_compile()
-    return precompile(method, path)
+    return precompile(method, path, **options)
 kernel_cache.precompile = missing
 
 statuses, logs = [], []
@@ -473,7 +473,7 @@ service.start()
 while not service.ready:
     time.sleep(0.01)
 service.submit(np.random.default_rng(2).uniform(0.0, 6.0, (30, 2)))
-two.wait(300.0)
+two.wait(120.0)
 service.shutdown()
 print(json.dumps({'statuses': statuses, 'logs': logs}))
 """

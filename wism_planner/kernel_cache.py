@@ -316,14 +316,15 @@ def _probes(entries: list) -> list:
     return [cheapest] if own == cheapest else [cheapest, own]
 
 
-def precompile(method: str, path: Path = HINTS, on_compile=None) -> bool:
+def precompile(method: str, path: Path = HINTS, on_compile=None, niceness: int = 0) -> bool:
     """
     Compile ``method``'s hinted kernels on every core when numba's cache lacks them.
 
     Returns whether child processes compiled: False on a warm cache (the probes load
     from it: the cheapest hinted kernel, and the cheapest of those fewest other methods
     share), on one core, or without hints.  ``on_compile`` is called once a probe
-    missed, before anything else compiles.  A kernel goes to a child once the hinted
+    missed, before anything else compiles; the children run ``niceness`` lower in
+    priority (where the caller plans meanwhile).  A kernel goes to a child once the hinted
     kernels its source calls are compiled, so that no child compiles them again; a
     kernel in the cache only loads there.  Children that fail or die only leave their
     kernels to the caller's warm-up.
@@ -356,7 +357,7 @@ def precompile(method: str, path: Path = HINTS, on_compile=None) -> bool:
     done = {entries[probe]['kernel'] for probe in probed}
     running = 0
     ready = threading.Condition()
-    command = [sys.executable, '-m', __name__, method, str(path)]
+    command = [sys.executable, '-m', __name__, method, str(path), str(int(niceness))]
     children = []
 
     def take():
@@ -426,8 +427,10 @@ def precompile(method: str, path: Path = HINTS, on_compile=None) -> bool:
     return True
 
 
-def _serve(method: str, path: str) -> None:
+def _serve(method: str, path: str, niceness: str = '0') -> None:
     """Child of :func:`precompile`: compile each entry index read from stdin, echo it."""
+    if int(niceness) > 0 and hasattr(os, 'nice'):
+        os.nice(int(niceness))
     entries = _hinted(method, Path(path))
     for line in sys.stdin:
         try:
@@ -439,4 +442,4 @@ def _serve(method: str, path: str) -> None:
 
 
 if __name__ == '__main__':
-    _serve(*sys.argv[1:3])
+    _serve(*sys.argv[1:4])

@@ -357,6 +357,8 @@ def _warm_requests(method: str):
 
 
 _WARM = set()
+# How much lower the compiling processes run while the caller plans beside them.
+_NICENESS = 10
 _WARM_LOCK = threading.Lock()
 _WARMING = threading.local()
 
@@ -377,7 +379,9 @@ def warm_up(method: str = DEFAULT_METHOD, model=None, on_compile=None) -> float:
     On an empty cache, child processes on every core compile the method's kernels first
     (:func:`~wism_planner.kernel_cache.precompile`).  :func:`plan_tour` calls it before
     its clock starts when a method is not warm yet.  ``on_compile`` is called once the
-    warm-up finds that numba's cache lacks the method's kernels, before it compiles them.
+    warm-up finds that numba's cache lacks the method's kernels, before it compiles them;
+    the compiling processes then run at a lower priority (nice 10), for a caller that
+    plans meanwhile (the service's first-aid paths).
     """
     t0 = time.perf_counter()
     options = {} if method in ('aa', 'sa') else {'seed': 0, 'k_max': 8}
@@ -390,7 +394,8 @@ def warm_up(method: str = DEFAULT_METHOD, model=None, on_compile=None) -> float:
         try:
             recorded = kernel_cache.load(method, model is not None)
             if not recorded:
-                kernel_cache.precompile(method, on_compile=on_compile)
+                kernel_cache.precompile(method, on_compile=on_compile,
+                                        niceness=0 if on_compile is None else _NICENESS)
             tour = None
             # With the record's kernels loaded, the first plan does what else is done once
             # per process (imports, the default model), the second, where the exact
