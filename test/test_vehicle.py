@@ -317,8 +317,9 @@ def test_one_way_rows_are_driven_the_way_their_headings_point(end):
 
 @pytest.mark.parametrize('end', END_MODES, ids=['closed', 'open', 'pose'])
 @pytest.mark.parametrize('start', [None, START], ids=['no start', 'start'])
-@pytest.mark.parametrize('n, lkh', [(1, True), (2, True), (3, True), (40, True), (40, False)],
-                         ids=['1', '2', '3', '40', '40 without LKH'])
+@pytest.mark.parametrize('n, lkh', [(1, True), (2, True), (3, True), (12, True), (40, True),
+                                    (40, False)],
+                         ids=['1', '2', '3', '12', '40', '40 without LKH'])
 def test_a_first_aid_plan_is_a_valid_path_of_every_shape(n, lkh, start, end, monkeypatch):
     """Interpreted, no search: still the problem's path, its cost its legs' sum, in budget."""
     if not lkh:

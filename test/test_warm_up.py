@@ -403,7 +403,7 @@ from wism_planner.solver import first_aid_tour, is_warm
 
 rng = np.random.default_rng(3)
 with numba.core.event.install_recorder('numba:compile') as compile_events:
-    for n in (1, 2, 3, 5, 40):
+    for n in (1, 2, 3, 5, 12, 40):
         points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
         headings = rng.uniform(0.0, 6.0, n)
         for keywords in ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},

@@ -37,6 +37,7 @@ import numba as nb
 import numpy as np
 
 from .budget import Deadline
+from .kernel_cache import runnable
 
 # LKH works on integer weights: matrices are scaled so the largest finite entry is this,
 # and coordinates so the extent of the set is this (EUC_2D rounds to integers).
@@ -492,15 +493,16 @@ def euclidean_tour(points, deadline: Deadline | None = None) -> np.ndarray:
     n = len(pts)
     if n <= 3:
         return np.arange(n)
-    tour = _hilbert_order(pts)
+    tour = runnable(_hilbert_order)(pts)
     if n > 4:
         pos = np.empty(n, dtype=np.int64)
         pos[tour] = np.arange(n)
-        neighbours = neighbour_lists(pts, _NEIGHBOURS)
+        neighbours = runnable(neighbour_lists)(pts, _NEIGHBOURS)
         active = np.ones(n, dtype=np.bool_)
         cursor = np.zeros(1, dtype=np.int64)
         scratch = np.empty(3, dtype=np.int64)
+        improve = runnable(_improve)
         while not (deadline is not None and deadline.expired()):
-            if _improve(pts, tour, pos, neighbours, active, cursor, _CHUNK_STEPS, scratch):
+            if improve(pts, tour, pos, neighbours, active, cursor, _CHUNK_STEPS, scratch):
                 break
     return start_at_zero(tour)

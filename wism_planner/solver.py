@@ -59,7 +59,7 @@ from .baselines import bisector_headings
 from .budget import Deadline, StopReason
 from .dtp import CLOCK_IN_KERNEL, leg_heading_tour, relative_gap
 from .ea import check_seed
-from .etsp import _hilbert_order, etsp_sequence, lkh_available, start_at_zero
+from .etsp import _hilbert_order, etsp_sequence, euclidean_tour, lkh_available, start_at_zero
 from .exact import MAX_TARGETS
 from .exact_search import improve_tour
 from .methods import Run
@@ -82,12 +82,15 @@ _LOG = logging.getLogger('wism_planner')
 # seconds per Dubins length; the leg-direction headings take 9 per target, the path's best
 # cut and direction 6 per target; each is left out when it would take more than this share
 # of the budget.  LKH gets this share of the budget where it needs at most that (about
-# this many seconds per target, and at least the child's start).
+# this many seconds per target, and at least the child's start); up to this many targets
+# our own Euclidean tour, interpreted, is as short as LKH's (within 3 % at 50) and takes
+# milliseconds, not the child's 0.1-0.2 s start.
 _INTERPRETED_SECONDS_PER_LEG = 1e-4
 _FIRST_AID_SHARE = 0.25
 _FIRST_AID_LKH_SHARE = 0.5
 _FIRST_AID_LKH_SECONDS_PER_TARGET = 1e-3
 _FIRST_AID_LKH_SECONDS = 0.1
+_FIRST_AID_OWN_TOUR_TARGETS = 20
 #: What a first-aid plan's ``warnings`` say.
 FIRST_AID_WARNING = ('a first-aid plan (no search, no compiled kernel yet): the Euclidean '
                      'order of LKH or a Hilbert curve, headings along its legs')
@@ -264,11 +267,11 @@ def first_aid_tour(points, *, time_limit: float, turning_radius: float = 1.0, st
     """
     Plan a valid path at once, without compiling anything: for when kernels still compile.
 
-    The same problem and arguments as :func:`plan_tour` (no method, no search): LKH's
-    Euclidean order (a Hilbert curve's without LKH or time for it), the headings of the
-    best tour over each target's leg directions (chord bisectors where the budget is
-    short), moved into their intervals, and the path's best cut and direction where
-    the budget allows.  Every kernel runs interpreted
+    The same problem and arguments as :func:`plan_tour` (no method, no search): a
+    Euclidean order (our own up to 20 targets, LKH's above, a Hilbert curve's without LKH
+    or time for it), the headings of the best tour over each target's leg directions
+    (chord bisectors where the budget is short), moved into their intervals, and the
+    path's best cut and direction where the budget allows.  Every kernel runs interpreted
     (:func:`~wism_planner.kernel_cache.interpreted`), about a hundred times slower than
     compiled but with nothing to compile: the node plans with it while a method's
     kernels compile (a first start after an install or an upgrade).  On the same sets, 2.0
@@ -294,12 +297,14 @@ def first_aid_tour(points, *, time_limit: float, turning_radius: float = 1.0, st
 
     with kernel_cache.interpreting():
         sequence = None
-        if n > 3 and lkh_available() and _FIRST_AID_LKH_SHARE * deadline.remaining() >= \
+        if n <= _FIRST_AID_OWN_TOUR_TARGETS:
+            sequence = euclidean_tour(unique.points, deadline.share(_FIRST_AID_LKH_SHARE))
+        elif lkh_available() and _FIRST_AID_LKH_SHARE * deadline.remaining() >= \
                 max(_FIRST_AID_LKH_SECONDS_PER_TARGET * n, _FIRST_AID_LKH_SECONDS):
             sequence = etsp_sequence(unique.points, deadline=deadline.share(
                 _FIRST_AID_LKH_SHARE))
         if sequence is None:
-            sequence = np.arange(n) if n <= 3 else start_at_zero(
+            sequence = start_at_zero(
                 kernel_cache.interpreted(_hilbert_order)(np.ascontiguousarray(unique.points)))
         if n == 1:
             headings = unique.intervals()[:, 0] % (2.0 * math.pi)
