@@ -92,8 +92,8 @@ _FIRST_AID_LKH_SECONDS_PER_TARGET = 1e-3
 _FIRST_AID_LKH_SECONDS = 0.1
 _FIRST_AID_OWN_TOUR_TARGETS = 20
 #: What a first-aid plan's ``warnings`` say.
-FIRST_AID_WARNING = ('a first-aid plan (no search, no compiled kernel yet): the Euclidean '
-                     'order of LKH or a Hilbert curve, headings along its legs')
+FIRST_AID_WARNING = ('a first-aid plan (no search, no compiled kernel yet): a Euclidean '
+                     'order, headings along its legs')
 
 
 def _merge_duplicates(points, intervals=None):
