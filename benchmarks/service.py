@@ -75,12 +75,12 @@ def main():
     service.start()
     while not service.ready:
         time.sleep(0.001)
-    if is_warm(DEFAULT_METHOD):
-        print(f'ready (kernels loaded, warm-up plan): {time.perf_counter() - t0:.2f} s')
-    else:
+    cold = not is_warm(DEFAULT_METHOD)
+    if cold:
         print(f'ready (first-aid paths while {DEFAULT_METHOD} compiles): '
               f'{time.perf_counter() - t0:.2f} s')
-    cold = not is_warm(DEFAULT_METHOD)
+    else:
+        print(f'ready (kernels loaded, warm-up plan): {time.perf_counter() - t0:.2f} s')
 
     def measure():
         for n in args.n:

@@ -60,17 +60,31 @@ def signatures():
     return out
 """
 
+# For the scripts below: per size, random points and every end mode and interval shape of
+# a request on them (the points and headings drawn from ``rng`` first, size by size).
+_SHAPES = r"""
+from wism_planner.problem import tolerance_intervals
+
+def shapes(rng, sizes):
+    for n in sizes:
+        points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
+        headings = rng.uniform(0.0, 6.0, n)
+        yield points, ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},
+                       {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
+                       {'heading_intervals': tolerance_intervals(headings, 0.3)},
+                       {'heading_intervals': tolerance_intervals(headings, 0.0)})
+"""
+
 # Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
 # whose compiled signatures changed in between (numba's dispatchers keep the record), the
 # functions numba compiled during the battery (its compile events: these also see the
 # object-mode blocks inside kernels, which no dispatcher's signatures show), whether the
 # warm-up compiled any kernel, whether it loaded the warm-up record, and the signatures
 # held at the end.
-_BATTERY = _SIGNATURES + r"""
+_BATTERY = _SIGNATURES + _SHAPES + r"""
 import json, logging, sys
 import numba, numba.core.event, numpy as np
 from wism_planner import plan_tour
-from wism_planner.problem import tolerance_intervals
 from wism_planner.solver import warm_up
 
 class Messages(logging.Handler):
@@ -91,17 +105,12 @@ recorded = any('from the warm-up record' in message for message in Messages.seen
 before = signatures()
 rng = np.random.default_rng(11)
 with numba.core.event.install_recorder('numba:compile') as compile_events:
-    for n in (1, 2, 3, 5, 8, 9, 40):
-        points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
-        headings = rng.uniform(0.0, 6.0, n)
-        for keywords in ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},
-                         {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
-                         {'heading_intervals': tolerance_intervals(headings, 0.3)},
-                         {'heading_intervals': tolerance_intervals(headings, 0.0)}):
+    for points, variants in shapes(rng, (1, 2, 3, 5, 8, 9, 40)):
+        for keywords in variants:
             tour = plan_tour(points, time_limit=0.05, method=method, **keywords)
             tour.sample(0.2)
         plan_tour(np.vstack([points, points[:2]]), time_limit=0.05, method=method)
-        if method == 'awism-ea' and n > 1:
+        if method == 'awism-ea' and len(points) > 1:
             plan_tour(points[1:], time_limit=0.05, initial=tour)
 after = signatures()
 battery_compiles = sorted({event.data['dispatcher'].py_func.__qualname__
@@ -393,23 +402,17 @@ def test_bad_input_is_refused_before_any_kernel_loads():
 # On an empty numba cache: first-aid plans of every shape, sampled, then a service that
 # starts cold.  Prints the kernels compiled before the service (numba's events and
 # statistics), the cache's files then, and what the service did.
-_COLD = _SIGNATURES + r"""
+_COLD = _SIGNATURES + _SHAPES + r"""
 import json, os, sys, threading, time
 import numba, numba.core.event, numpy as np
 from wism_planner import kernel_cache
-from wism_planner.problem import tolerance_intervals
 from wism_planner.service import PlanningService
 from wism_planner.solver import first_aid_tour, is_warm
 
 rng = np.random.default_rng(3)
 with numba.core.event.install_recorder('numba:compile') as compile_events:
-    for n in (1, 2, 3, 5, 12, 40):
-        points = rng.uniform(0.0, 2.0 * n ** 0.5, (n, 2))
-        headings = rng.uniform(0.0, 6.0, n)
-        for keywords in ({}, {'start': (0.5, 0.5, 1.0)}, {'end': 'open'},
-                         {'start': (0.0, 0.0, 1.0), 'end': (2.0, 2.0, 2.0)},
-                         {'heading_intervals': tolerance_intervals(headings, 0.3)},
-                         {'heading_intervals': tolerance_intervals(headings, 0.0)}):
+    for points, variants in shapes(rng, (1, 2, 3, 5, 12, 40)):
+        for keywords in variants:
             tour = first_aid_tour(points, time_limit=0.5, **keywords)
             with kernel_cache.interpreting():
                 tour.sample(0.2)

@@ -223,11 +223,11 @@ class PlanningService:
         (cancelled), rejected or failed.
     :param warm_up: plan a tiny instance first, so the kernels are compiled or loaded
         before the first real request (which waits for it, queued; its budget starts
-        when planning can start).  Where that means compiling (numba's cache lacks
-        the kernels: a first start after an install or an upgrade) the service is ready at once and
-        plans first-aid paths (:func:`~wism_planner.solver.first_aid_tour`, a warning in
-        each status) while the method's kernels compile beside them; once they are in,
-        the last set planned so is planned again by the method.
+        when planning can start).  Where that means compiling (numba's cache lacks the
+        kernels: a first start after an install or an upgrade) the service is ready at
+        once and plans first-aid paths (:func:`~wism_planner.solver.first_aid_tour`, a
+        warning in each status) while the method's kernels compile beside them; once they
+        are in, the last set planned so is planned again by the method.
     :raises ValueError: on invalid parameters; :class:`~wism_planner.surrogate.ModelFileError`
         when ``model_path`` names no readable model.
     """
