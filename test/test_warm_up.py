@@ -126,8 +126,9 @@ def _warm_up_runs(method, record_dir):
     """
     Run the battery in fresh processes on a private record directory until one loads it.
 
-    A cold numba cache: the first run compiles, the second writes the record, the third
-    loads it.  Returns the runs' reports, or the failing run's stderr.
+    A cold numba cache: the first run compiles (in child processes, then it writes the
+    record too; on one core in its own, then the second writes it), the next loads it.
+    Returns the runs' reports, or the failing run's stderr.
     """
     env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(record_dir))
     runs = []
@@ -257,7 +258,9 @@ def test_no_kernel_passes_a_literal_to_another():
 
 
 # A fresh process on an empty cache: precompile the hinted kernels, then load each in this
-# process; prints whether children compiled and how many signatures compiled here after.
+# process; prints whether children compiled, how many signatures compiled here after,
+# per entry, all that numba counts as compiled here (its dispatchers' cache misses) and
+# what compiled_here says of them.
 _PRECOMPILE = r"""
 import json, sys
 from pathlib import Path
@@ -271,7 +274,9 @@ for entry in kernel_cache._hinted(method, hints):
         here.append(kernel_cache._compile_entry(entry))
     except AttributeError:
         here.append(None)
-print(json.dumps({'compiled': compiled, 'again': again, 'here': here}))
+print(json.dumps({'compiled': compiled, 'again': again, 'here': here,
+                  'misses': kernel_cache.cache_misses(),
+                  'compiled_here': kernel_cache.compiled_here()}))
 """
 
 
@@ -307,6 +312,8 @@ def test_children_compile_what_an_empty_cache_lacks(tmp_path):
     assert report['compiled'] is True and report['again'] is False
     # One entry is the probe, compiled here before; the children compiled the rest.
     assert report['here'] == [0, 0, 0, 0], report
+    # So the probe is all that compiled here, and a warm-up after it may write its record.
+    assert report['misses'] >= 1 and report['compiled_here'] == 0, report
 
 
 # Compiles, in this process alone, the hints shared with another method than argv[2].
@@ -346,14 +353,18 @@ def test_a_failing_child_or_one_process_costs_only_the_speed_up(tmp_path):
     assert report['compiled'] is True
     # Every real entry was compiled by a child, loaded here; the broken one fails here too.
     assert report['here'] == [0, 0, None, 0, 0], report
+    assert report['compiled_here'] == 0, report
     single = tmp_path / 'single'
     single.mkdir()
     report = _precompile_run(_small_hints(single), single, processes='1')
     assert report['compiled'] is False and sum(report['here']) > 0
+    # What compiled here after the probe is this process's own: no record after it.
+    assert report['compiled_here'] == sum(report['here']) < report['misses'], report
     missing = tmp_path / 'missing'
     missing.mkdir()
     report = _precompile_run(missing / 'kernels.json', missing)
-    assert report == {'compiled': False, 'again': False, 'here': []}
+    assert report == {'compiled': False, 'again': False, 'here': [], 'misses': 0,
+                      'compiled_here': 0}
 
 
 # A fresh process: bad plan_tour calls and a bad wism-plan command line; prints the

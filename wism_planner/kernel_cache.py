@@ -18,8 +18,9 @@ The record of the kernel signatures a method's warm-up reaches, kept beside numb
 
 ``warm_up`` plans tiny instances of every branch so that numba compiles, or loads from
 its cache, every kernel signature a request can reach.  With every kernel in the cache
-the plans still cost about 1.2 s of the 1.8 s.  A warm-up that loaded everything from
-the cache writes down the signatures that were called from Python; the next process
+the plans still cost about 1.2 s of the 1.8 s.  A warm-up whose process compiled nothing
+itself (every kernel loaded from the cache, or compiled there by :func:`precompile`'s
+children) writes down the signatures that were called from Python; the next process
 loads exactly those (``Dispatcher.compile`` reads numba's cache first) and runs two
 of the plans only (see ``warm_up``).  A record is keyed by the package's sources and
 by numba's and Python's versions: after any change the plans run again and write a new
@@ -71,6 +72,8 @@ _CHILD_EXIT_SECONDS = 5.0
 
 # Interpreted copies of kernels (see interpreted()), and the threads that run them.
 _INTERPRETED = {}
+# Signatures the cache probes of precompile compiled in this process.
+_PROBE_MISSES = [0]
 _INTERPRETING = threading.local()
 
 
@@ -102,6 +105,18 @@ def _dispatchers() -> dict:
 def cache_misses() -> int:
     """Return how many kernel signatures this process has compiled (not loaded) so far."""
     return sum(sum(kernel.stats.cache_misses.values()) for kernel in _dispatchers().values())
+
+
+def compiled_here() -> int:
+    """
+    Return how many kernel signatures this process has compiled, the cache probes' aside.
+
+    The probes (see :func:`precompile`) compile only the cheapest hinted kernels, here,
+    to find out whether numba's cache lacks a method's kernels; the children compile
+    the rest.  So 0 means that every kernel called from Python so far was loaded from
+    numba's cache, or compiled there by the children.
+    """
+    return cache_misses() - _PROBE_MISSES[0]
 
 
 def _key(method: str, with_model: bool) -> str:
@@ -334,7 +349,10 @@ def precompile(method: str, path: Path = HINTS, on_compile=None, niceness: int =
     try:
         for probe in _probes(entries) if entries else ():
             probed.append(probe)
-            if _compile_entry(entries[probe]):
+            before = cache_misses()
+            missed = _compile_entry(entries[probe])
+            _PROBE_MISSES[0] += cache_misses() - before
+            if missed:
                 break
         else:
             return False

@@ -416,9 +416,10 @@ def warm_up(method: str = DEFAULT_METHOD, model=None, on_compile=None) -> float:
                 plan_tour(tour.points[1:], time_limit=60.0, initial=tour, **options)
                 improve_tour(tour.points, tour.sequence, tour.headings, deadline=Deadline(60.0),
                              max_kicks=1)
-            if not recorded and kernel_cache.cache_misses() == 0:
-                # Every kernel came from numba's cache: only those called from Python
-                # have signatures, and the record stays valid while the cache does.
+            if not recorded and kernel_cache.compiled_here() == 0:
+                # Every kernel came from numba's cache (the children compiled what it
+                # lacked): only those called from Python have signatures, and the record
+                # stays valid while the cache does.
                 kernel_cache.record(method, model is not None)
         finally:
             _WARMING.active = False
