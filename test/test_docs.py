@@ -35,6 +35,9 @@ pytest.importorskip('sphinx')
 pytest.importorskip('myst_parser')
 pytest.importorskip('sphinxarg')
 
+# Under pytest-xdist (--dist loadgroup) one worker runs the module: the site builds once.
+pytestmark = pytest.mark.xdist_group('docs')
+
 
 @pytest.fixture(scope='module')
 def site(tmp_path_factory):

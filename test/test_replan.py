@@ -28,6 +28,9 @@ from wism_planner.replan import match_targets, MATCH_TOLERANCE
 
 TWO_PI = 2.0 * math.pi
 
+# Under pytest-xdist (--dist loadgroup) one worker runs the module: `earlier` plans once.
+pytestmark = pytest.mark.xdist_group('replan')
+
 
 @pytest.fixture(scope='module')
 def earlier():
