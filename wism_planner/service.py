@@ -309,24 +309,27 @@ class PlanningService:
                                  name=f'wism_planner warm-up {method}').start()
             return dict(self._parameters)
 
-    def _load(self, method, on_compile=None, first=False):
+    def _load(self, method, compiling=None, settled=None):
         """
-        Warm ``method`` up (:func:`warm_up`, ``on_compile`` as there); log when it is ready.
+        Warm ``method`` up (:func:`warm_up`); log when it is ready.
 
-        ``first``: the start-up's warm-up, which says "ready" itself unless it compiled.
+        The start-up's warm-up gives two events: ``compiling``, set when the warm-up must
+        compile (numba's cache lacks the kernels), and ``settled``, set then or when the
+        warm-up has ended; it says "ready" itself unless it compiled.
         """
         started = time.perf_counter()
-        compiled = []
+        first = settled is not None
+        compiling = threading.Event() if compiling is None else compiling
 
-        def compiling():
-            compiled.append(True)
-            if on_compile is not None:
-                on_compile()
+        def on_compile():
+            compiling.set()
+            if first:
+                settled.set()
 
         try:
-            warm_up(method, self._parameters['model_path'] or None, on_compile=compiling)
+            warm_up(method, self._parameters['model_path'] or None, on_compile=on_compile)
             seconds = time.perf_counter() - started
-            if first and not compiled:
+            if first and not compiling.is_set():
                 self._log('info', f'ready (kernels loaded in {seconds:.1f} s)')
             else:
                 self._log('info', f'method {method} ready (kernels loaded in {seconds:.1f} s)')
@@ -341,6 +344,8 @@ class PlanningService:
                 self._loading.discard(method)
                 again = self._again()
             self._log_again(again)
+            if first:
+                settled.set()
 
     def _again(self):
         """
@@ -519,15 +524,13 @@ class PlanningService:
             # compile (numba's cache lacks the method's kernels: a first start after an
             # install or an upgrade): then sets get first-aid paths meanwhile.
             method = self._parameters['method']
-            decided = threading.Event()
+            compiling, settled = threading.Event(), threading.Event()
             with self._lock:
                 self._loading.add(method)
-            loader = threading.Thread(target=self._load, args=(method, decided.set, True),
-                                      daemon=True, name=f'wism_planner warm-up {method}')
-            loader.start()
-            while loader.is_alive() and not decided.wait(0.01):
-                pass
-            if decided.is_set():
+            threading.Thread(target=self._load, args=(method, compiling, settled), daemon=True,
+                             name=f'wism_planner warm-up {method}').start()
+            settled.wait()
+            if compiling.is_set():
                 self._log('info', f'ready: first-aid paths until {method} has compiled its '
                           'kernels (a first start after an install or an upgrade: about a '
                           'minute on two cores)')
