@@ -26,7 +26,8 @@ from wism_planner.budget import Deadline
 from wism_planner.dtp import solve_dtp
 from wism_planner.dubins import dubins_length
 from wism_planner.etsp import etsp_sequence, euclidean_tour
-from wism_planner.exact_search import BackgroundSearch, candidate_lists, improve_tour, search_round
+from wism_planner.exact_search import (_tour_leg, BackgroundSearch, candidate_lists, improve_tour,
+                                       search_round)
 from wism_planner.instances import random_instance
 
 
@@ -46,6 +47,23 @@ def test_a_reversed_leg_with_turned_headings_has_the_same_length():
         forward = dubins_length((x1, y1, h1), (x2, y2, h2), 1.5)
         backward = dubins_length((x2, y2, h2 + math.pi), (x1, y1, h1 + math.pi), 1.5)
         assert backward == pytest.approx(forward, rel=1e-9, abs=1e-12)
+
+
+def test_the_tour_leg_memo_never_returns_a_stale_length():
+    """Lookups that repeat, or change one end or one heading: each is the leg's own length."""
+    rng = np.random.default_rng(3)
+    points = rng.uniform(-2.0, 2.0, (4, 2))
+    headings = rng.uniform(0.0, 2.0 * math.pi, 3)
+    memo = np.full((4, 4), -1.0)
+    hits = 0
+    for _ in range(400):
+        a, b = rng.choice(4, 2, replace=False)
+        ha, hb = rng.choice(headings, 2)
+        fresh = memo[a, 0] == b and memo[a, 1] == ha and memo[a, 2] == hb
+        hits += fresh
+        expected = dubins_length((*points[a], ha), (*points[b], hb))
+        assert _tour_leg(points, a, ha, b, hb, memo) == pytest.approx(expected, rel=1e-12)
+    assert 0 < hits < 400
 
 
 def start(points, radius=1.0):

@@ -43,8 +43,8 @@ import numpy as np
 from .budget import Deadline
 from .dtp import DTPSolution, solve_dtp
 from .dubins import _mod2pi, _sincos, chord_frame, chord_length, dubins_length_kernel
-from .etsp import (_dist, _move_segment, insertion_successor, neighbour_lists, next_active,
-                   reverse_stretch, start_at_zero)
+from .etsp import (_dist, _move_segment, neighbour_lists, next_active, reverse_stretch,
+                   start_at_zero)
 from .intervals import reach_length
 
 # Nearest neighbours per target tried as new adjacencies: about as many as lie within
@@ -106,6 +106,26 @@ PI = math.pi
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _leg(pts, a, ha, b, hb):
     return dubins_length_kernel(pts[a, 0], pts[a, 1], ha, pts[b, 0], pts[b, 1], hb, 1.0)
+
+
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _tour_leg(pts, a, ha, b, hb, memo):
+    """
+    Return the leg a -> b of the tour: from ``memo`` if a's row holds these ends.
+
+    A row per target a: (b, ha, hb, length) of the last leg out of a computed here.
+    Exact keys: a hit returns what :func:`_leg` would, so the search is the same.  Most
+    legs that Or-opt computed per kick were the tour's own, unchanged since the last
+    look (n = 100 from LKH's tour: 2,600 of 3,600 at d = 1, 2,600 of 6,400 at d = 10).
+    """
+    if memo[a, 0] == b and memo[a, 1] == ha and memo[a, 2] == hb:
+        return memo[a, 3]
+    length = _leg(pts, a, ha, b, hb)
+    memo[a, 0] = b
+    memo[a, 1] = ha
+    memo[a, 2] = hb
+    memo[a, 3] = length
+    return length
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
@@ -260,6 +280,13 @@ def _oriented_leg(pts, a, ha, b, hb, direction):
     return _leg(pts, a, ha, b, hb) if direction == 1 else _leg(pts, b, hb, a, ha)
 
 
+@nb.njit(cache=True, nogil=True, error_model='numpy')
+def _oriented_tour_leg(pts, a, ha, b, hb, direction, memo):
+    """Return the tour's leg between a and b, as :func:`_oriented_leg`, by :func:`_tour_leg`."""
+    return _tour_leg(pts, a, ha, b, hb, memo) if direction == 1 else \
+        _tour_leg(pts, b, hb, a, ha, memo)
+
+
 @nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _set_ends(touched, ends):
     """Write a move's six ends (a tuple) to ``touched``, element by element (cold start)."""
@@ -268,18 +295,19 @@ def _set_ends(touched, ends):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
+def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed, memo):
     """
     Apply the first improving 2-opt move that makes a neighbour adjacent to a.
 
-    ``touched`` receives the move's four ends; ``fixed`` (-1: none) keeps its heading.
+    ``touched`` receives the move's four ends; ``fixed`` (-1: none) keeps its heading;
+    ``memo``: the tour's legs (:func:`_tour_leg`).
     """
     n = tour.shape[0]
     i = pos[a]
     for direction in (1, -1):
         b = tour[(i + direction) % n]
         # Legs in tour order: a before b when direction is 1, after it when -1.
-        old_ab = _oriented_leg(pts, a, head[a], b, head[b], direction)
+        old_ab = _oriented_tour_leg(pts, a, head[a], b, head[b], direction, memo)
         for m in range(neighbours.shape[1]):
             c = neighbours[a, m]
             j = pos[c]
@@ -287,7 +315,7 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
             if c == b or d == a:
                 continue
             # ... a b ... c d ...  ->  ... a c^ ... b^ d ...  (mirrored for direction -1)
-            old = old_ab + _oriented_leg(pts, c, head[c], d, head[d], direction)
+            old = old_ab + _oriented_tour_leg(pts, c, head[c], d, head[d], direction, memo)
             if old - _dist(pts, a, c) - _dist(pts, b, d) <= _EPS:
                 continue
             new = _oriented_leg(pts, a, head[a], c, head[c] + PI, direction) + \
@@ -303,15 +331,19 @@ def _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed):
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_segment, legs):
+def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_segment, legs,
+            memo):
     """
     Apply the first improving move of a stretch of 1 to ``max_segment`` targets at a.
 
     The stretch starts or ends at a and goes between a neighbour c of a and c's
     successor, either way round; a single target takes its best sampled heading there.
     ``touched`` receives the targets whose legs changed (6 of them).  A stretch that
-    holds ``fixed`` (-1: none) stays where it is.  ``legs`` (a row per neighbour, 5
-    columns) keeps the legs at a's end, which every stretch shares.
+    holds ``fixed`` (-1: none) stays where it is.  ``legs`` (a row per neighbour c, 10
+    columns) keeps what every stretch shares: c's leg to its successor cn, the four legs
+    between a and c or cn (once a stretch needs them), cn, the positions of c and cn
+    after a's, and the distances from c and cn to a; ``memo`` the tour's legs
+    (:func:`_tour_leg`).
 
     Each candidate is bounded before its legs are computed: legs are no shorter than
     their chords (nor, for a single target, than the shortest paths to and from its
@@ -322,9 +354,17 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
     ha = head[a]
     for m in range(neighbours.shape[1]):
         legs[m, 0] = -1.0
+        c = neighbours[a, m]
+        jc = pos[c]
+        cn = tour[(jc + 1) % n]
+        legs[m, 5] = cn
+        legs[m, 6] = (jc - ia) % n
+        legs[m, 7] = (pos[cn] - ia) % n
+        legs[m, 8] = _dist(pts, c, a)
+        legs[m, 9] = _dist(pts, a, cn)
     # The tour's legs into a and out of it: the removed legs at a's end of every stretch.
-    into_a = _leg(pts, tour[(ia - 1) % n], head[tour[(ia - 1) % n]], a, ha)
-    out_of_a = _leg(pts, a, ha, tour[(ia + 1) % n], head[tour[(ia + 1) % n]])
+    into_a = _tour_leg(pts, tour[(ia - 1) % n], head[tour[(ia - 1) % n]], a, ha, memo)
+    out_of_a = _tour_leg(pts, a, ha, tour[(ia + 1) % n], head[tour[(ia + 1) % n]], memo)
     for length in range(1, max_segment + 1):
         if length > n - 3:
             break
@@ -341,9 +381,9 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
             o = s1 if side == 0 else s0
             if side == 0:
                 removed = into_a + (out_of_a if length == 1 else
-                                    _leg(pts, s1, head[s1], q, head[q]))
+                                    _tour_leg(pts, s1, head[s1], q, head[q], memo))
             else:
-                removed = out_of_a + _leg(pts, p, head[p], s0, head[s0])
+                removed = out_of_a + _tour_leg(pts, p, head[p], s0, head[s0], memo)
             # The gain of taking the stretch out, bounded by the chord that closes the gap
             # until a candidate needs it exactly.
             removal = removed - _dist(pts, p, q)
@@ -351,17 +391,30 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
             if removal <= _EPS:
                 continue
             for m in range(neighbours.shape[1]):
-                c = neighbours[a, m]
-                cn = insertion_successor(tour, pos, c, first, length)
-                if cn < 0:
+                # No move where c or cn lies in the stretch (etsp.insertion_successor's
+                # rule): by positions after a's, side 0's holds 0 to length - 1, side 1's 0
+                # and n - length + 1 to n - 1.
+                oc = legs[m, 6]
+                ocn = legs[m, 7]
+                if side == 0:
+                    if oc < length or ocn < length:
+                        continue
+                elif oc == 0 or ocn == 0 or oc > n - length or ocn > n - length:
                     continue
+                c = neighbours[a, m]
+                cn = int(legs[m, 5])
                 if legs[m, 0] < 0.0:
                     # c's successor is the same for every stretch it can take.
-                    legs[m, 0] = _leg(pts, c, head[c], cn, head[cn])
-                    legs[m, 1] = -1.0
+                    legs[m, 0] = _tour_leg(pts, c, head[c], cn, head[cn], memo)
+                    for k in range(1, 5):
+                        legs[m, k] = -1.0
                 base = legs[m, 0]
-                chords = min(_dist(pts, c, s0) + _dist(pts, s1, cn),
-                             _dist(pts, c, s1) + _dist(pts, s0, cn)) - base
+                if side == 0:
+                    chords = min(legs[m, 8] + _dist(pts, s1, cn),
+                                 _dist(pts, c, s1) + legs[m, 9]) - base
+                else:
+                    chords = min(_dist(pts, c, s0) + legs[m, 9],
+                                 legs[m, 8] + _dist(pts, s0, cn)) - base
                 if removal - chords <= _EPS:
                     continue
                 if not closed:
@@ -383,33 +436,41 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
                         _set_ends(touched, (p, q, a, a, c, cn))
                         return True
                     continue
-                if legs[m, 1] < 0.0:
-                    legs[m, 1] = _leg(pts, c, head[c], a, ha)
-                    legs[m, 2] = _leg(pts, a, ha + PI, cn, head[cn])
-                    legs[m, 3] = _leg(pts, a, ha, cn, head[cn])
-                    legs[m, 4] = _leg(pts, c, head[c], a, ha + PI)
-                # Kept in order (s0 after c) or turned (s1 after c): a's leg is known, the
-                # other end's is bounded by its chord before it is computed.
+                # Kept in order (s0 after c) or turned (s1 after c).  Each way's leg at a
+                # (computed once a stretch needs it: every stretch shares it) and its leg
+                # at the other end are bounded by their chords before they are computed;
+                # half of _EPS covers the rounding of a leg against its chord.
                 if side == 0:
-                    keep = legs[m, 1] - base
-                    turn = legs[m, 2] - base
+                    keep_column, turn_column = 1, 2
+                    keep_at_a, turn_at_a = legs[m, 8], legs[m, 9]
                     keep_chord = _dist(pts, o, cn)
                     turn_chord = _dist(pts, c, o)
                 else:
-                    keep = legs[m, 3] - base
-                    turn = legs[m, 4] - base
+                    keep_column, turn_column = 3, 4
+                    keep_at_a, turn_at_a = legs[m, 9], legs[m, 8]
                     keep_chord = _dist(pts, c, o)
                     turn_chord = _dist(pts, o, cn)
-                if removal - (keep + keep_chord) > _EPS:
-                    keep += _leg(pts, o, head[o], cn, head[cn]) if side == 0 else \
-                        _leg(pts, c, head[c], o, head[o])
-                else:
-                    keep = math.inf
-                if removal - (turn + turn_chord) > _EPS:
-                    turn += _leg(pts, c, head[c], o, head[o] + PI) if side == 0 else \
-                        _leg(pts, o, head[o] + PI, cn, head[cn])
-                else:
-                    turn = math.inf
+                keep = turn = math.inf
+                if removal - (keep_at_a + keep_chord - base) > 0.5 * _EPS:
+                    if legs[m, keep_column] < 0.0:
+                        legs[m, keep_column] = _leg(pts, c, head[c], a, ha) if side == 0 \
+                            else _leg(pts, a, ha, cn, head[cn])
+                    keep = legs[m, keep_column] - base
+                    if removal - (keep + keep_chord) > _EPS:
+                        keep += _leg(pts, o, head[o], cn, head[cn]) if side == 0 else \
+                            _leg(pts, c, head[c], o, head[o])
+                    else:
+                        keep = math.inf
+                if removal - (turn_at_a + turn_chord - base) > 0.5 * _EPS:
+                    if legs[m, turn_column] < 0.0:
+                        legs[m, turn_column] = _leg(pts, a, ha + PI, cn, head[cn]) \
+                            if side == 0 else _leg(pts, c, head[c], a, ha + PI)
+                    turn = legs[m, turn_column] - base
+                    if removal - (turn + turn_chord) > _EPS:
+                        turn += _leg(pts, c, head[c], o, head[o] + PI) if side == 0 else \
+                            _leg(pts, o, head[o] + PI, cn, head[cn])
+                    else:
+                        turn = math.inf
                 if removal - min(keep, turn) > _EPS:
                     flip = turn < keep
                     if flip:
@@ -424,7 +485,7 @@ def _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed, max_se
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratch, touched,
-             moves, min_step, fixed, max_segment, legs):
+             moves, min_step, fixed, max_segment, legs, memo):
     """
     Apply improving moves from active targets; True once none is active.
 
@@ -439,9 +500,9 @@ def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratc
         a = next_active(active, cursor)
         if a < 0:
             return True
-        if _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed) or \
+        if _two_opt(pts, tour, pos, head, neighbours, a, touched, fixed, memo) or \
                 _or_opt(pts, tour, pos, head, neighbours, a, scratch, touched, fixed,
-                        max_segment, legs):
+                        max_segment, legs, memo):
             for t in touched:
                 _reheading(pts, tour, pos, head, t, min_step, fixed)
                 active[t] = True
@@ -456,13 +517,13 @@ def _descend(pts, tour, pos, head, neighbours, active, cursor, max_steps, scratc
 
 
 @nb.njit(cache=True, nogil=True, error_model='numpy')
-def _tour_cost(pts, tour, head):
+def _tour_cost(pts, tour, head, memo):
     n = tour.shape[0]
     total = 0.0
     for i in range(n):
         a = tour[i]
         b = tour[(i + 1) % n]
-        total += _leg(pts, a, head[a], b, head[b])
+        total += _tour_leg(pts, a, head[a], b, head[b], memo)
     return total
 
 
@@ -506,7 +567,7 @@ def _double_bridge(tour, pos, state, window, scratch):
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, best_cost,
              current, scratch, touched, saved_tour, saved_head, moves, best_tour, best_head,
-             stale, fixed, legs):
+             stale, fixed, legs, memo):
     """
     Kick and descend ``kicks`` times; returns (best cost, current cost, new bests).
 
@@ -534,9 +595,9 @@ def _iterate(pts, tour, pos, head, neighbours, active, cursor, kicks, state, bes
             active[t] = True
         # int(): the global as a literal would make numba compile _descend a second time.
         while not _descend(pts, tour, pos, head, neighbours, active, cursor, 100 * n, scratch,
-                           touched, moves, _SEARCH_STEP, fixed, int(_MAX_SEGMENT), legs):
+                           touched, moves, _SEARCH_STEP, fixed, int(_MAX_SEGMENT), legs, memo):
             pass
-        cost = _tour_cost(pts, tour, head)
+        cost = _tour_cost(pts, tour, head, memo)
         stale[0] += 1
         if cost < best_cost - _EPS:
             best_cost = cost
@@ -597,9 +658,11 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     head = np.empty(n)
     head[tour] = np.mod(np.asarray(headings, dtype=np.float64), 2.0 * math.pi)
     deadline = deadline or Deadline()
+    # The tour's legs by their ends and headings (_tour_leg); -1: none yet.
+    memo = np.full((n, 4), -1.0)
     if n < 5:
         tour = start_at_zero(tour)
-        return SearchResult(tour, head[tour], _tour_cost(pts, tour, head) * r, 0, 0, True)
+        return SearchResult(tour, head[tour], _tour_cost(pts, tour, head, memo) * r, 0, 0, True)
     pos = np.empty(n, dtype=np.int64)
     pos[tour] = np.arange(n)
     neighbours = candidate_lists(pts)
@@ -607,8 +670,8 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     cursor = np.zeros(1, dtype=np.int64)
     scratch = np.empty(n, dtype=np.int64)
     touched = np.empty(6, dtype=np.int64)
-    legs = np.empty((neighbours.shape[1], 5))
-    start_cost = _tour_cost(pts, tour, head)
+    legs = np.empty((neighbours.shape[1], 10))
+    start_cost = _tour_cost(pts, tour, head, memo)
     start_tour, start_head = tour.copy(), head.copy()
     moves = np.zeros(1, dtype=np.int64)
     fixed = -1 if fixed is None else int(fixed)
@@ -619,7 +682,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         swept_at = -1
         while not until.expired():
             if _descend(pts, tour, pos, head, neighbours, active, cursor, _CHUNK_STEPS,
-                        scratch, touched, moves, min_step, fixed, max_segment, legs):
+                        scratch, touched, moves, min_step, fixed, max_segment, legs, memo):
                 # A target is left inactive when only a neighbour's heading moved a
                 # little: sweep all until one whole sweep makes no move.
                 if moves[0] == swept_at:
@@ -637,7 +700,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
         active[:] = True
     converged = descended and converge(_SEARCH_STEP, deadline.until(deadline.end - reserve),
                                        _MAX_SEGMENT)
-    cost = _tour_cost(pts, tour, head)
+    cost = _tour_cost(pts, tour, head, memo)
     kicks = kept = 0
     # Kicks go on until the deadline: without one there is no end.
     if converged and iterate and (math.isfinite(deadline.end) or max_kicks is not None):
@@ -655,7 +718,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
             cost, current, more = _iterate(pts, tour, pos, head, neighbours, active, cursor,
                                            chunk, state, cost, current, scratch, touched,
                                            saved_tour, saved_head, moves, best_tour, best_head,
-                                           stale, fixed, legs)
+                                           stale, fixed, legs, memo)
             kept += more
             kicks += chunk
         tour, head = best_tour, best_head
@@ -663,7 +726,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
     if descended and polish:
         active[:] = True
         descended = converge(_FINE_STEP, deadline)
-        cost = _tour_cost(pts, tour, head)
+        cost = _tour_cost(pts, tour, head, memo)
     if not cost < start_cost:
         tour, head, cost = start_tour, start_head, start_cost
     tour = start_at_zero(tour)
