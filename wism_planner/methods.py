@@ -43,8 +43,13 @@ from .tour import PlanProgress, TICK_SECONDS
 from .windows import keys_fit, WindowedIris
 
 # Seconds of final IRIS reserved per target when the budget is shared with the EA; the
-# reserve is capped at a quarter of the budget (IRIS is anytime).
-_IRIS_SECONDS_PER_TARGET = 0.006
+# reserve is capped at a quarter of the budget (IRIS is anytime).  From the search's tour
+# the final IRIS reaches its gap in 0.6-1.6 ms per target (n = 50-1000); what a larger
+# reserve leaves unused, the local search gains more with: 6 ms per target against 1 ms,
+# side by side, mean C_r d = 1 / 10: n = 100 at 1 s 0.499 / 0.343 -> 0.495 / 0.340, n = 500
+# at 5 s 0.463 / 0.269 -> 0.458 / 0.264, n = 2000 at 10 s (those plans ended after 3.4-3.9 s)
+# 0.491 / 0.295 -> 0.453 / 0.258.
+_IRIS_SECONDS_PER_TARGET = 0.001
 _IRIS_SHARE = 0.25
 # From this many targets on the EA barely moves in seconds while IRIS still shortens
 # the incumbent by percents: the cap rises to _IRIS_LARGE_SHARE at _IRIS_LARGE_N.
@@ -85,9 +90,6 @@ _TWO_OPT_SHARE = 0.3
 # awism-ea's local search on true lengths works in rounds (IRIS, then the local search
 # from its headings) of at least this many seconds, a quarter of its time if longer.
 _MEMETIC_ROUND_SECONDS = 0.5
-# The EA keeps at least this many seconds per target of the search before the local
-# search's share applies (in short budgets the EA gains more per second: n = 500, 1 s).
-_EA_MIN_SECONDS_PER_TARGET = 2e-3
 # Fixed headings: the asymmetric Dubins matrix is built for at most this many targets.
 _ATSP_MAX_TARGETS = 2000
 # The heading-aware ATSP (awism-ea on targets with heading intervals): its IRIS's
@@ -806,12 +808,14 @@ class Run:
         timed = not self.counted()
         search_end = ea_end
         if method == 'awism-ea' and not paper_timing:
-            # The EA explores; the local search on true lengths takes the rest, once
-            # the EA has had its minimum.
+            # The EA explores; the local search on true lengths takes its share of the
+            # rest.  A minimum for the EA lost to the local search wherever it held (side
+            # by side, mean C_r d = 1 / 10: n = 500 at 1 s 0.505 / 0.368 with 2 ms per
+            # target, 0.489 / 0.303 with 0.5 ms; in another pair 0.495 / 0.326 with 0.5 ms,
+            # 0.488 / 0.302 with none; n = 1000 at 2 s 0.505 / 0.375, 0.492 / 0.305).
             now = time.perf_counter()
-            search = max(search_end - now, 0.0)
-            ea_end = now + max((1.0 - self.params.memetic.local_search_share) * search,
-                               min(search, _EA_MIN_SECONDS_PER_TARGET * self.n))
+            ea_end = now + (1.0 - self.params.memetic.local_search_share) * \
+                max(search_end - now, 0.0)
         if method == 'awism-ea' and timed and \
                 self.deadline.until(ea_end).remaining() >= _LKH_SECONDS_PER_TARGET * self.n:
             self.start_lkh(self.deadline.until(ea_end))

@@ -96,7 +96,7 @@ class MemeticParameters:
     # at 0.75; 1 s and n = 25, n = 500 at 30 s: the same within noise (benchmarks/paper.py).
     local_search_share: float = option(
         0.75, 'Share of the search time (awism-ea) for the local search on true lengths '
-        'after the EA (which keeps at least 2 ms per target); 0 leaves it out',
+        'after the EA; 0 leaves it out',
         Interval(float, 0.0, 1.0))
     threads: int = option(
         1, "Threads of awism-ea's search: 2 also runs the local search on true lengths "

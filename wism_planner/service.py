@@ -44,7 +44,8 @@ from .surrogate import load_model
 from .validation import check_points, check_pose, Choice, Flag, Interval, Text
 
 # Fewer seconds per target than this in the budget earns a warning (the tour is still
-# planned): the final headings alone take about 6 ms per target.
+# planned): the final headings alone take 1-1.6 ms per target, the search several times
+# that.
 _SECONDS_PER_TARGET = 0.01
 # The path's sampling and on_result (the node builds and publishes its messages) are
 # inside time_limit: the plan's budget leaves them their measured seconds per target
