@@ -23,7 +23,12 @@ import pytest
 
 from support import dense_optimum, leg_lengths
 from wism_planner.budget import StopReason
+from wism_planner.dtp import solve_dtp
+from wism_planner.etsp import etsp_sequence
 from wism_planner.instances import random_instance
+from wism_planner.methods import Run
+from wism_planner.parameters import PlanParameters
+from wism_planner.problem import Problem
 from wism_planner.solver import METHODS, PHASES, plan_tour, TICK_SECONDS, warm_up
 
 
@@ -343,3 +348,27 @@ def test_heartbeats_keep_coming_while_nothing_improves():
     assert np.all(np.diff(times) >= 0) and np.all(np.diff(lengths) < 0)
     assert lengths[-1] == tour.cost
     assert set(lengths) <= {e.best_cost for _, e in events if not e.tick}
+
+
+def test_an_incumbent_the_pick_did_not_beat_gets_a_bound_of_its_own():
+    """
+    The final IRIS bounds the incumbent's sequence too when the pick's tour loses to it.
+
+    An ETSP tour offered without a bound, a far longer pick (a random order, whose final
+    tour the incumbent must beat); the bound must hold for the incumbent's sequence: at
+    most the best tour over 72 headings per target (a numpy DP) of that sequence.
+    """
+    points = random_instance(30, 1.0, 3)
+    sequence = etsp_sequence(points)
+    # IRIS's headings offered without its bound, as the local search offers its tours.
+    headings = solve_dtp(points, sequence, k_max=16).headings
+    run = Run(Problem(points), 5.0, None, time.perf_counter(), None, PlanParameters(),
+              'awism-ea')
+    assert run.offer(sequence, headings)
+    assert math.isnan(run.lower_bound)
+    run.pick = np.random.default_rng(5).permutation(30)
+    run.final()
+    assert np.array_equal(run.sequence, sequence)
+    assert math.isfinite(run.lower_bound)
+    assert run.lower_bound <= dense_optimum(points, sequence, 1.0, 72) + 1e-9
+    assert run.lower_bound <= run.cost

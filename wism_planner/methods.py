@@ -422,6 +422,9 @@ class Run:
         """
         Run IRIS to the gap or the deadline on the search's pick, else the incumbent's.
 
+        Then, while time is left, on the incumbent if the pick's tour did not replace it
+        and it has no bound yet (a shorter tour of the local search, for instance).
+
         The search's pick is the EA's best sequence: quick headings may rank it behind
         an older one, while full IRIS headings seldom do.  It starts from the
         incumbent's headings and replaces the incumbent only if it ends shorter.
@@ -459,9 +462,18 @@ class Run:
                 iris['time_limit'] = None if unbounded else max(self.deadline.remaining(),
                                                                 1e-4)
         else:
-            solution = solve_dtp(self.points, sequence, turning_radius=self.r,
-                                 initial_headings=self.inherited_headings(sequence), **iris)
-            self.offer(sequence, solution.headings, solution.lower_bound)
+            # The pick, then, while time is left, the incumbent if it is another sequence
+            # and still unbounded (a shorter tour of the local search than the pick's).
+            while True:
+                solution = solve_dtp(self.points, sequence, turning_radius=self.r,
+                                     initial_headings=self.inherited_headings(sequence),
+                                     **iris)
+                self.offer(sequence, solution.headings, solution.lower_bound)
+                if unbounded or np.array_equal(sequence, self.sequence) or \
+                        not math.isnan(self.lower_bound) or self.deadline.expired():
+                    break
+                sequence = self.sequence
+                iris['time_limit'] = max(self.deadline.remaining(), 1e-4)
         self.final_reason = solution.stop_reason
         return solution.stop_reason
 
