@@ -372,3 +372,28 @@ def test_an_incumbent_the_pick_did_not_beat_gets_a_bound_of_its_own():
     assert math.isfinite(run.lower_bound)
     assert run.lower_bound <= dense_optimum(points, sequence, 1.0, 72) + 1e-9
     assert run.lower_bound <= run.cost
+
+
+@pytest.mark.parametrize('vehicle', [False, True])
+def test_an_unbounded_incumbent_is_bounded_when_the_pick_takes_all_the_time(vehicle):
+    """
+    The pick's IRIS cut at the deadline still leaves the incumbent's sequence a bound.
+
+    As above, with a budget far shorter than the pick's IRIS needs (a random order of
+    300 targets: on a quiet machine the previous code left the incumbent unbounded every
+    time); for a vehicle's problem (an open path) the incumbent is its best path.
+    """
+    points = random_instance(300, 1.0, 4)
+    problem = Problem(points, end='open') if vehicle else Problem(points)
+    sequence = etsp_sequence(points)
+    headings = solve_dtp(points, sequence, k_max=16).headings
+    run = Run(problem, 0.01, None, time.perf_counter(), None, PlanParameters(), 'awism-ea')
+    assert run.offer(sequence, headings)
+    assert math.isnan(run.result()[3])
+    run.pick = np.random.default_rng(6).permutation(300)
+    run.final()
+    path_sequence, _, cost, bound = run.result()
+    assert np.array_equal(path_sequence, sequence) if not vehicle else \
+        sorted(path_sequence) == list(range(300))
+    assert math.isfinite(bound)
+    assert bound <= dense_optimum(points, path_sequence, 1.0, 72, closed=not vehicle) + 1e-9

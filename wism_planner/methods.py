@@ -422,8 +422,9 @@ class Run:
         """
         Run IRIS to the gap or the deadline on the search's pick, else the incumbent's.
 
-        Then, while time is left, on the incumbent if the pick's tour did not replace it
-        and it has no bound yet (a shorter tour of the local search, for instance).
+        Then, while time is left, on the incumbent if the pick's tour did not replace it;
+        if it has no bound yet (a shorter tour of the local search, for instance), also
+        without time left: IRIS's first iterations, kept back from the pick's, bound it.
 
         The search's pick is the EA's best sequence: quick headings may rank it behind
         an older one, while full IRIS headings seldom do.  It starts from the
@@ -433,21 +434,28 @@ class Run:
         self.resume_final()
         sequence = self.sequence if self.pick is None else self.pick
         limit = 1e-4 if self.deadline.cancelled() else self.deadline.remaining()
+        unbounded_incumbent = math.isnan(self.path[3]) if self.vehicle else \
+            math.isnan(self.lower_bound) and not np.array_equal(sequence, self.sequence)
+        if self.pick is not None and unbounded_incumbent:
+            # The first iterations of the incumbent's IRIS (see below).
+            limit -= _IRIS_MIN_SECONDS_PER_TARGET * self.n
         solution = solved = None
         iris = {'k_max': self.params.final.k_max,
                 'gap_tolerance': self.params.final.gap_tolerance,
                 'time_limit': None if unbounded else max(limit, 1e-4),
                 'should_stop': self.deadline.cancelled}
         if self.vehicle:
-            # IRIS on the whole path: the pick's best path, then, while time is left, the
-            # best path so far (its headings were only moved into their intervals).
+            # IRIS on the whole path: the pick's best path, then, while time is left (or
+            # while it has no bound), the best path so far (its headings were only moved
+            # into their intervals).
             candidates = [self.path[:2]]
             if self.pick is not None:
                 candidates.insert(0, self.problem.embed(
                     *self.targets_of(sequence, self.inherited_headings(sequence)))[:2])
             for path_sequence, path_headings in candidates:
-                if solution is not None and (np.array_equal(path_sequence, solved) or
-                                             self.deadline.expired()):
+                if solution is not None and (
+                        np.array_equal(path_sequence, solved) or self.deadline.cancelled() or
+                        self.deadline.expired() and not math.isnan(self.path[3])):
                     continue
                 headings, solution = self.problem.solve_headings(path_sequence, path_headings,
                                                                  **iris)
@@ -462,15 +470,15 @@ class Run:
                 iris['time_limit'] = None if unbounded else max(self.deadline.remaining(),
                                                                 1e-4)
         else:
-            # The pick, then, while time is left, the incumbent if it is another sequence
-            # and still unbounded (a shorter tour of the local search than the pick's).
+            # The pick, then the incumbent if it is another sequence and still unbounded
+            # (a shorter tour of the local search than the pick's).
             while True:
                 solution = solve_dtp(self.points, sequence, turning_radius=self.r,
                                      initial_headings=self.inherited_headings(sequence),
                                      **iris)
                 self.offer(sequence, solution.headings, solution.lower_bound)
                 if unbounded or np.array_equal(sequence, self.sequence) or \
-                        not math.isnan(self.lower_bound) or self.deadline.expired():
+                        not math.isnan(self.lower_bound) or self.deadline.cancelled():
                     break
                 sequence = self.sequence
                 iris['time_limit'] = max(self.deadline.remaining(), 1e-4)
