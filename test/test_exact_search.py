@@ -124,6 +124,20 @@ def test_the_descent_ends_at_a_two_opt_optimum(seed):
     assert best_two_opt_gain(points, result.sequence, result.headings) <= 1e-7 * result.cost
 
 
+def test_a_later_descent_deadline_finishes_the_descent_and_nothing_else():
+    """Past its deadline the search stops at once; the descent's own one lets it finish."""
+    points = random_instance(11, 1.0, seed=3)
+    sequence, headings = start(points)
+    cut = improve_tour(points, sequence, headings, deadline=Deadline(0.0), seed=0)
+    assert not cut.local_optimum
+    # As a search round runs it (the polish would need time of the deadline's).
+    result = improve_tour(points, sequence, headings, deadline=Deadline(0.0), seed=0,
+                          polish=False, descent_deadline=Deadline(30.0))
+    assert result.local_optimum and result.kicks == 0
+    assert best_two_opt_gain(points, result.sequence, result.headings) <= 1e-7 * result.cost
+    assert result.cost < sum(leg_lengths(points, sequence, headings))
+
+
 def best_stretch_move_gain(points, sequence, headings, longest):
     """
     Largest gain of moving a stretch of 2 to ``longest`` targets, by brute force.

@@ -91,6 +91,7 @@ _ACCEPT_LONGER = 1e-3
 _ROUND_K_MAX = 256
 _ROUND_GAP = 2e-3
 _ROUND_IRIS_SHARE = 0.2
+_ROUND_IRIS_SECONDS_PER_TARGET = 2e-4
 # Or-opt's longest stretch: in dense sets the tour is a few loops, and whole passes must
 # move to merge them; a candidate costs 3 legs whatever the length.  n = 100, 1 s, 20
 # instances x 5 seeds, mean C_r d = 1 / 10: 0.496 / 0.353 with 3 targets, 0.497 / 0.349
@@ -637,11 +638,14 @@ class SearchResult(NamedTuple):
 def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
                  deadline: Deadline | None = None, seed=None, iterate: bool = True,
                  max_kicks: int | None = None, polish: bool = True,
-                 fixed: int | None = None) -> SearchResult:
+                 fixed: int | None = None,
+                 descent_deadline: Deadline | None = None) -> SearchResult:
     """
     Return the tour (``headings`` in sequence order) improved on true lengths.
 
     ``fixed``: the index of a target whose heading stays as given (a start pose).
+    ``descent_deadline``: the first descent's, if not ``deadline``'s (a later one lets
+    it finish; the rest starts only before ``deadline``).
 
     Descends to a local optimum of the 2-opt, Or-opt and heading moves (Or-opt's
     stretches up to 3 targets long, then up to 30) and then, with ``iterate``, kicks and
@@ -691,7 +695,7 @@ def improve_tour(points, sequence, headings, turning_radius: float = 1.0,
                 active[:] = True
         return False
 
-    descended = converge(_SEARCH_STEP, deadline)
+    descended = converge(_SEARCH_STEP, descent_deadline or deadline)
     # The final descent to _FINE_STEP, from a local optimum, took 1.3-1.9 times the first
     # descent's time (n = 100-2000, LKH's tour): the long stretches and the kicks leave
     # it twice that.
@@ -757,17 +761,27 @@ def next_round(deadline: Deadline, round_seconds: float) -> Deadline:
 
 def search_round(points, sequence, headings, turning_radius: float, deadline: Deadline,
                  seed=None, timed: bool = True, fixed: int | None = None,
-                 heading_intervals=None) -> tuple[DTPSolution, SearchResult]:
+                 heading_intervals=None,
+                 descent_deadline: Deadline | None = None) -> tuple[DTPSolution, SearchResult]:
     """
     Return (IRIS solution, search result) of one round on the tour, within ``deadline``.
 
     IRIS re-heads ``sequence`` globally from ``headings`` (its bound holds for that
-    sequence), then :func:`improve_tour` goes on from its headings.  Untimed
+    sequence), then :func:`improve_tour` goes on from its headings; with
+    ``descent_deadline`` IRIS and the first descent may go on until it.  Untimed
     (``timed`` False: a result that must not depend on timing), IRIS runs to its gap
     and the local search only descends.  ``heading_intervals`` (points order) bound
     IRIS's headings; the target ``fixed`` keeps its heading in the local search.
     """
-    limit = max(_ROUND_IRIS_SHARE * deadline.remaining(), 1e-4) if timed else None
+    limit = _ROUND_IRIS_SHARE * deadline.remaining()
+    if descent_deadline is not None:
+        # A share of a short round cuts IRIS after its coarsest resolutions, whose
+        # headings are far from the sequence's best (n = 1000, d = 10, a 0.28 s round:
+        # 32 % longer); a descent from them re-heads, and its moves fit those headings.
+        # Before the first descent IRIS gets what a resolution of 16 headings takes.
+        limit = min(max(limit, _ROUND_IRIS_SECONDS_PER_TARGET * len(sequence)),
+                    descent_deadline.remaining())
+    limit = max(limit, 1e-4) if timed else None
     solution = solve_dtp(points, sequence, turning_radius=turning_radius, k_max=_ROUND_K_MAX,
                          gap_tolerance=_ROUND_GAP, time_limit=limit,
                          should_stop=deadline.cancelled, initial_headings=headings,
@@ -776,7 +790,7 @@ def search_round(points, sequence, headings, turning_radius: float, deadline: De
     # final one, re-heads the tour.
     result = improve_tour(points, sequence, solution.headings, turning_radius,
                           deadline=deadline, seed=seed, iterate=timed, polish=False,
-                          fixed=fixed)
+                          fixed=fixed, descent_deadline=descent_deadline)
     return solution, result
 
 

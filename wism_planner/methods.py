@@ -84,12 +84,18 @@ _TRUE_LENGTH_SHARE = 0.03
 # Methods that wait for LKH, and the share of the time before the final reserve that
 # LKH may take; awism-ea runs it beside the EA for the whole search instead.
 _LKH_WAIT_SHARE = {'baseline': 1.0, 'aa': 1.0, 'iwism-ea': 0.5, 'mwism-ea': 0.5}
-# awism-ea's 2-opt on the surrogate may take this share of the time left (it usually
-# converges much sooner: 0.2 s at n = 2000).
+# awism-ea's 2-opt on the surrogate may take this share of the search time left (before
+# the final IRIS's reserve; of all the time left where it is the search, from
+# _IRIS_LARGE_N on).  It converges in about 0.5 ms per target (n = 1000: 0.47-0.50 s,
+# n = 2000: 0.7-1.1 s).  Before the EA, a share of all the time left (the reserve too)
+# left the memetic step too little to finish its first descent at n = 1000 in 2 s.
 _TWO_OPT_SHARE = 0.3
 # awism-ea's local search on true lengths works in rounds (IRIS, then the local search
 # from its headings) of at least this many seconds, a quarter of its time if longer.
 _MEMETIC_ROUND_SECONDS = 0.5
+# The share of the final IRIS's reserve that the memetic step's first descent may take
+# to finish.
+_DESCENT_BORROW = 0.5
 # Fixed headings: the asymmetric Dubins matrix is built for at most this many targets.
 _ATSP_MAX_TARGETS = 2000
 # The heading-aware ATSP (awism-ea on targets with heading intervals): its IRIS's
@@ -789,16 +795,20 @@ class Run:
                 # A capped run: LKH's tour joins at the start, not when it arrives.
                 lkh = self.lkh_tour(wait=True)
             # 2-opt on the surrogate from the incumbent: a local optimum in a fraction
-            # of a second where the EA from permutations would need minutes.
+            # of a second where the EA from permutations would need minutes.  Before the
+            # EA it takes a share of the search; where it is the search, of the budget.
             self.report('search')
+            large = self.n >= _IRIS_LARGE_N and not self.counted()
             improved = self.sequence if evaluator is None else surrogate_two_opt(
-                evaluator['surrogate'], self.sequence, self.deadline.share(_TWO_OPT_SHARE))
-            if self.n >= _IRIS_LARGE_N and not self.counted():
+                evaluator['surrogate'], self.sequence,
+                self.deadline.share(_TWO_OPT_SHARE, 0.0 if large else reserve))
+            if large:
                 # At this size the EA barely moves in seconds while IRIS still shortens
                 # the tour by percents: the local search on true lengths and the final
                 # IRIS get the rest of the budget.
                 self.pick = improved
-                self.memetic(seed, ea_end)
+                # Its descent seldom finishes in such budgets: the final IRIS keeps its time.
+                self.memetic(seed, ea_end, borrow=False)
                 return
         per_target = _EA_SETUP_SECONDS_PER_TARGET if method in SURROGATE_METHODS else \
             _EXACT_SETUP_SECONDS_PER_TARGET
@@ -931,15 +941,17 @@ class Run:
         if tour is not None:
             self.offer(*tour)
 
-    def memetic(self, seed, end):
+    def memetic(self, seed, end, borrow=True):
         """
         Improve the search's pick on true lengths until ``end`` (awism-ea).
 
         Rounds alternate IRIS (global headings for the sequence, from its own) and
         the local search from there, on the pick (the EA's best; else the incumbent)
         and then on each round's result; every tour is offered to the incumbent, which
-        becomes the final IRIS's pick once a descent finished.  A capped run (its result
-        must not depend on timing) has one round without kicks and an untimed IRIS.
+        becomes the final IRIS's pick once a descent finished.  With ``borrow`` the first
+        descent (and its IRIS) may go on into the final IRIS's reserve, up to
+        _DESCENT_BORROW of it.  A capped run (its result must not depend on timing) has
+        one round without kicks and an untimed IRIS.
         """
         deadline = self.deadline.until(end)
         if self.params.memetic.local_search_share <= 0.0 or deadline.expired():
@@ -956,13 +968,20 @@ class Run:
         # incumbent takes the shorter of the two.
         helper = None if counted else self.background_search(
             sequence, headings, deadline.end, np.random.SeedSequence(seed).spawn(5)[4])
+        # With ``borrow``, the first descent may finish in part of the final IRIS's time:
+        # a half-done one is no pick (below), and from its headings a cut final IRIS
+        # still has a tour.
+        descent = None if counted or not borrow else self.deadline.until(
+            deadline.end + _DESCENT_BORROW * max(self.deadline.end - deadline.end, 0.0))
         try:
             while not deadline.expired():
                 rounds = deadline if counted else next_round(deadline, _MEMETIC_ROUND_SECONDS)
                 solution, result = search_round(self.points, sequence, headings, self.r,
                                                 rounds, rng, timed=not counted,
                                                 fixed=self.depot,
-                                                heading_intervals=self.proxy_intervals)
+                                                heading_intervals=self.proxy_intervals,
+                                                descent_deadline=None if descended else
+                                                descent)
                 self.offer(sequence, solution.headings, solution.lower_bound)
                 self.offer(result.sequence, result.headings)
                 sequence, headings = result.sequence, result.headings
