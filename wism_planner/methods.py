@@ -84,11 +84,11 @@ _TRUE_LENGTH_SHARE = 0.03
 # Methods that wait for LKH, and the share of the time before the final reserve that
 # LKH may take; awism-ea runs it beside the EA for the whole search instead.
 _LKH_WAIT_SHARE = {'baseline': 1.0, 'aa': 1.0, 'iwism-ea': 0.5, 'mwism-ea': 0.5}
-# awism-ea's 2-opt on the surrogate may take this share of the search time left (before
-# the final IRIS's reserve; of all the time left where it is the search, from
-# _IRIS_LARGE_N on).  It converges in about 0.5 ms per target (n = 1000: 0.47-0.50 s,
-# n = 2000: 0.7-1.1 s).  Before the EA, a share of all the time left (the reserve too)
-# left the memetic step too little to finish its first descent at n = 1000 in 2 s.
+# awism-ea's 2-opts on the surrogate (before and after the EA) may take this share of the
+# search time left (before the final IRIS's reserve; of all the time left where it is the
+# search, from _IRIS_LARGE_N on).  It converges in about 0.5 ms per target (n = 1000:
+# 0.47-0.50 s, n = 2000: 0.7-1.1 s).  A share of all the time left (the reserve too) left
+# the memetic step too little to finish its first descent at n = 1000-1500 in 2 s.
 _TWO_OPT_SHARE = 0.3
 # awism-ea's local search on true lengths works in rounds (IRIS, then the local search
 # from its headings) of at least this many seconds, a quarter of its time if longer.
@@ -916,7 +916,7 @@ class Run:
                 if method == 'awism-ea':
                     # The EA's best is seldom a 2-opt optimum of its own fitness.
                     self.pick = surrogate_two_opt(evaluator['surrogate'], result.sequence,
-                                                  self.deadline.share(_TWO_OPT_SHARE))
+                                                  self.deadline.share(_TWO_OPT_SHARE, reserve))
             if method == 'awism-ea' and not paper_timing:
                 self.memetic(seed, search_end)
 
