@@ -428,9 +428,10 @@ class Run:
         """
         Run IRIS to the gap or the deadline on the search's pick, else the incumbent's.
 
-        Then, while time is left, on the incumbent if the pick's tour did not replace it;
-        if it has no bound yet (a shorter tour of the local search, for instance), also
-        without time left: IRIS's first iterations, kept back from the pick's, bound it.
+        Then on the incumbent if the pick's tour did not replace it and it has no bound
+        yet (a shorter tour of the local search, for instance), even without time left:
+        IRIS's first iterations, kept back from the pick's, bound it.  A vehicle's best
+        path gets its IRIS also while time is left.
 
         The search's pick is the EA's best sequence: quick headings may rank it behind
         an older one, while full IRIS headings seldom do.  It starts from the
