@@ -350,6 +350,23 @@ def test_heartbeats_keep_coming_while_nothing_improves():
     assert set(lengths) <= {e.best_cost for _, e in events if not e.tick}
 
 
+def run_with_an_unbounded_incumbent(problem, time_limit, pick_seed):
+    """
+    Return a Run whose incumbent is an ETSP tour without a bound, and its sequence.
+
+    IRIS's headings are offered without its bound, as the local search offers its tours;
+    the pick is a random order (far longer: its final tour must lose to the incumbent).
+    """
+    sequence = etsp_sequence(problem.points)
+    headings = solve_dtp(problem.points, sequence, k_max=16).headings
+    run = Run(problem, time_limit, None, time.perf_counter(), None, PlanParameters(),
+              'awism-ea')
+    assert run.offer(sequence, headings)
+    assert math.isnan(run.result()[3])
+    run.pick = np.random.default_rng(pick_seed).permutation(problem.n)
+    return run, sequence
+
+
 def test_an_incumbent_the_pick_did_not_beat_gets_a_bound_of_its_own():
     """
     The final IRIS bounds the incumbent's sequence too when the pick's tour loses to it.
@@ -359,14 +376,7 @@ def test_an_incumbent_the_pick_did_not_beat_gets_a_bound_of_its_own():
     most the best tour over 72 headings per target (a numpy DP) of that sequence.
     """
     points = random_instance(30, 1.0, 3)
-    sequence = etsp_sequence(points)
-    # IRIS's headings offered without its bound, as the local search offers its tours.
-    headings = solve_dtp(points, sequence, k_max=16).headings
-    run = Run(Problem(points), 5.0, None, time.perf_counter(), None, PlanParameters(),
-              'awism-ea')
-    assert run.offer(sequence, headings)
-    assert math.isnan(run.lower_bound)
-    run.pick = np.random.default_rng(5).permutation(30)
+    run, sequence = run_with_an_unbounded_incumbent(Problem(points), 5.0, 5)
     run.final()
     assert np.array_equal(run.sequence, sequence)
     assert math.isfinite(run.lower_bound)
@@ -385,15 +395,10 @@ def test_an_unbounded_incumbent_is_bounded_when_the_pick_takes_all_the_time(vehi
     """
     points = random_instance(300, 1.0, 4)
     problem = Problem(points, end='open') if vehicle else Problem(points)
-    sequence = etsp_sequence(points)
-    headings = solve_dtp(points, sequence, k_max=16).headings
-    run = Run(problem, 0.01, None, time.perf_counter(), None, PlanParameters(), 'awism-ea')
-    assert run.offer(sequence, headings)
-    assert math.isnan(run.result()[3])
-    run.pick = np.random.default_rng(6).permutation(300)
+    run, sequence = run_with_an_unbounded_incumbent(problem, 0.01, 6)
     run.final()
     path_sequence, _, cost, bound = run.result()
     assert np.array_equal(path_sequence, sequence) if not vehicle else \
         sorted(path_sequence) == list(range(300))
-    assert math.isfinite(bound)
+    assert math.isfinite(bound) and bound <= cost
     assert bound <= dense_optimum(points, path_sequence, 1.0, 72, closed=not vehicle) + 1e-9
