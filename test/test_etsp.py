@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 from support import euclidean_length
 
+from wism_planner import etsp
 from wism_planner.etsp import etsp_sequence, euclidean_tour
 from wism_planner.instances import random_instance
 
@@ -34,6 +35,18 @@ def test_etsp_sequence_is_optimal_on_small_instances():
     assert sequence[0] == 0 and sorted(sequence) == list(range(8))
 
     best = min(euclidean_length(points, (0, *p)) for p in itertools.permutations(range(1, 8)))
+    assert euclidean_length(points, sequence) == pytest.approx(best, rel=1e-9)
+
+
+def test_the_lkh_child_finds_elkai_through_the_site_module_where_its_folder_fails(
+        tmp_path, monkeypatch):
+    """The child starts without the site module; a folder without elkai costs no tour."""
+    command = etsp._child_command()
+    assert command[-1] != str(tmp_path)
+    monkeypatch.setattr(etsp, '_child_command', lambda: [*command[:-1], str(tmp_path)])
+    points = random_instance(7, 1.0, seed=4)
+    sequence = etsp_sequence(points)
+    best = min(euclidean_length(points, (0, *p)) for p in itertools.permutations(range(1, 7)))
     assert euclidean_length(points, sequence) == pytest.approx(best, rel=1e-9)
 
 

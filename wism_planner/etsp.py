@@ -27,6 +27,7 @@ tour in a child process that is killed at the deadline.
 import functools
 import importlib.util
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -46,10 +47,18 @@ _LKH_SCALE = 1e7
 _LKH_POLL = 0.01
 # LKH runs in a child process: elkai holds the GIL for the whole solve (seconds at
 # n = 500), which would freeze every other thread, a ROS executor's included.  The
-# child reads a TSPLIB problem and LKH parameters (separated by a NUL byte).
+# child reads a TSPLIB problem and LKH parameters (separated by a NUL byte).  It starts
+# without the site module (its .pth files took 65 of a bare start's 80 ms here), with
+# elkai's folder (argv[1]) after PYTHONPATH's; where elkai is not found there, site runs.
 _CHILD = (
     'import sys\n'
-    'from elkai import _elkai\n'
+    'sys.path.append(sys.argv[1])\n'
+    'try:\n'
+    '    from elkai import _elkai\n'
+    'except ImportError:\n'
+    '    import site\n'
+    '    site.main()\n'
+    '    from elkai import _elkai\n'
     'params, problem = sys.stdin.read().split("\\0")\n'
     'print(" ".join(str(v - 1) for v in _elkai.solve_problem(params, problem)))\n'
 )
@@ -79,6 +88,13 @@ LKH_MISSING = ('the LKH tour needs the elkai package (pip install elkai); withou
 def lkh_available() -> bool:
     """Return whether the elkai package (LKH) can be imported."""
     return importlib.util.find_spec('elkai') is not None
+
+
+@functools.cache
+def _child_command() -> list:
+    """Return the LKH child's command line (elkai's folder as its argument)."""
+    origin = importlib.util.find_spec('elkai').origin or ''
+    return [sys.executable, '-S', '-c', _CHILD, os.path.dirname(os.path.dirname(origin))]
 
 
 @functools.cache
@@ -117,7 +133,7 @@ class LkhRun:
             source.write((params + '\0' + problem).encode())
             source.seek(0)
             self._out = tempfile.TemporaryFile()
-            self._child = subprocess.Popen([sys.executable, '-c', _CHILD], stdin=source,
+            self._child = subprocess.Popen(_child_command(), stdin=source,
                                            stdout=self._out, stderr=subprocess.STDOUT)
 
     def __enter__(self) -> 'LkhRun':
