@@ -111,6 +111,9 @@ def pytest_configure(config):
 
 
 if __name__ == '__main__':
+    from wism_planner import kernel_cache
     from wism_planner.solver import METHODS, warm_up
+    # Every method's kernels on the same processes: no core waits for the next method.
+    kernel_cache.precompile(','.join(METHODS))
     for method in METHODS:
         warm_up(method)

@@ -22,6 +22,7 @@ warm-up writes when numba's cache held every kernel.
 import ast
 import concurrent.futures
 import importlib
+import itertools
 import json
 import os
 from pathlib import Path
@@ -343,6 +344,45 @@ def test_a_cache_that_another_method_warmed_compiles_on_the_children_too(tmp_pat
     assert report['compiled'] is True and report['again'] is False
     # The shared kernels load, one own kernel probes, the children compile the other.
     assert report['here'] == [0, 0, 0, 0], report
+
+
+def test_several_methods_compile_on_the_same_children(tmp_path):
+    """Each method's own kernels, asked for together: children compile all, once."""
+    entries = [entry for entry in kernel_cache._hinted('awism-ea') if entry['seconds'] < 0.5]
+    own = [dict(entry, methods=[method], seconds=0.1)
+           for entry, method in zip(entries[:4], ('one', 'two', 'one', 'two'))]
+    path = tmp_path / 'kernels.json'
+    path.write_text(json.dumps({'kernels': own}))
+    report = _precompile_run(path, tmp_path, method='one,two')
+    assert report['compiled'] is True and report['again'] is False
+    assert report['here'] == [0, 0, 0, 0], report
+    assert report['compiled_here'] == 0, report
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_a_chain_of_callers_is_timed_by_its_longest_path(seed):
+    """Brute force: the most seconds over every sequence of kernels each calling the last."""
+    rng = np.random.default_rng(seed)
+    names = [f'kernel{k}' for k in range(6)]
+    entries = [{'kernel': name, 'seconds': float(rng.uniform(0.1, 2.0))} for name in names]
+    # Kernel k calls only kernels before it (a call graph without cycles).
+    waits = [{names[j] for j in range(k) if rng.random() < 0.4} for k in range(6)]
+    chains = kernel_cache._chain_seconds(entries, waits)
+    for start in range(6):
+        best = 0.0
+        for size in range(1, 7):
+            for path in itertools.permutations(range(6), size):
+                if path[0] == start and all(names[a] in waits[b]
+                                            for a, b in zip(path, path[1:])):
+                    best = max(best, sum(entries[k]['seconds'] for k in path))
+        assert chains[start] == pytest.approx(best, rel=1e-12)
+
+
+def test_kernels_that_call_each_other_still_get_a_chain():
+    entries = [{'kernel': 'a', 'seconds': 1.0}, {'kernel': 'b', 'seconds': 2.0}]
+    chains = kernel_cache._chain_seconds(entries, [{'b'}, {'a'}])
+    # Each chain holds its own kernel, no kernel twice.
+    assert 1.0 <= chains[0] <= 3.0 and 2.0 <= chains[1] <= 3.0
 
 
 def test_a_failing_child_or_one_process_costs_only_the_speed_up(tmp_path):

@@ -34,9 +34,10 @@ On an empty cache (a fresh install, an upgrade), or one that another method warm
 kernels compile on every core first:
 ``kernels.json``, shipped beside this module, lists each method's kernel signatures in the
 order a cold warm-up finished them (callees before callers), and child processes compile
-them into numba's cache, each kernel after the kernels its source calls, which the warm-up
-then loads.  ``benchmarks/compile.py --write-hints`` writes the file; a child that fails
-only leaves its kernels to the warm-up.
+them into numba's cache, each kernel after the kernels its source calls and the longest
+chain of callers first, which the warm-up then loads.
+``benchmarks/compile.py --write-hints`` writes the file; a child that fails only leaves its
+kernels to the warm-up.
 
 What cannot wait for a compile runs a kernel's own Python function instead
 (:func:`interpreted`; :func:`runnable` inside :func:`interpreting`).
@@ -297,10 +298,15 @@ def _callees() -> dict:
 
 
 def _hinted(method: str, path: Path = HINTS) -> list:
-    """Return ``method``'s entries of the hints file, in order; [] if it cannot be read."""
+    """
+    Return ``method``'s entries of the hints file, in order; [] if it cannot be read.
+
+    ``method``: a method, or several separated by commas (the entries of any of them).
+    """
+    wanted = set(method.split(','))
     try:
         content = json.loads(path.read_text())
-        return [entry for entry in content['kernels'] if method in entry['methods']]
+        return [entry for entry in content['kernels'] if wanted & set(entry['methods'])]
     except (OSError, ValueError, KeyError, TypeError) as error:
         _LOGGER.debug('kernel hints %s not used: %r', path, error)
         return []
@@ -331,9 +337,36 @@ def _probes(entries: list) -> list:
     return [cheapest] if own == cheapest else [cheapest, own]
 
 
+def _chain_seconds(entries: list, waits: list) -> list:
+    """
+    Return per entry the compile seconds of its longest chain of hinted callers.
+
+    The entry's own seconds included: its callers wait for it, theirs for them.
+    """
+    callers = {}
+    for index, waited in enumerate(waits):
+        for kernel in waited:
+            callers.setdefault(kernel, []).append(index)
+    chains = [None] * len(entries)
+
+    def chain(index, visiting):
+        if chains[index] is None:
+            # A cycle (kernels that call each other) ends at the kernel seen twice.
+            later = [chain(caller, visiting | {index})
+                     for caller in callers.get(entries[index]['kernel'], ())
+                     if caller not in visiting]
+            chains[index] = entries[index]['seconds'] + max(later, default=0.0)
+        return chains[index]
+
+    return [chain(index, frozenset()) for index in range(len(entries))]
+
+
 def precompile(method: str, path: Path = HINTS, on_compile=None, niceness: int = 0) -> bool:
     """
     Compile ``method``'s hinted kernels on every core when numba's cache lacks them.
+
+    ``method``: a method, or several separated by commas, whose kernels then share the
+    processes (no core waits between one method's last kernels and the next's first).
 
     Returns whether child processes compiled: False on a warm cache (the probes load
     from it: the cheapest hinted kernel, and the cheapest of those fewest other methods
@@ -371,7 +404,10 @@ def precompile(method: str, path: Path = HINTS, on_compile=None, niceness: int =
     # What each kernel waits for: the hinted kernels its source calls, itself left out.
     waits = [(callees.get(entry['kernel'], set()) & hinted) - {entry['kernel']}
              for entry in entries]
-    pending = [index for index in range(len(entries)) if index not in probed]
+    chains = _chain_seconds(entries, waits)
+    # The longest chain first: its last caller ends the compile.
+    pending = sorted((index for index in range(len(entries)) if index not in probed),
+                     key=lambda index: -chains[index])
     done = {entries[probe]['kernel'] for probe in probed}
     running = 0
     ready = threading.Condition()
