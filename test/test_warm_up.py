@@ -307,9 +307,15 @@ def test_children_compile_what_an_empty_cache_lacks(tmp_path):
     Children compile the hinted kernels into the empty cache; this process only loads them.
 
     numba's own statistics judge it: after precompile, no hinted signature is a cache
-    miss here; on the now warm cache precompile starts no children.
+    miss here; on the now warm cache precompile starts no children.  Two methods asked
+    for together (half the kernels another method's alone) share the children.
     """
-    report = _precompile_run(_small_hints(tmp_path), tmp_path)
+    path = _small_hints(tmp_path)
+    entries = json.loads(path.read_text())['kernels']
+    for entry in entries[2:]:
+        entry['methods'] = ['other']
+    path.write_text(json.dumps({'kernels': entries}))
+    report = _precompile_run(path, tmp_path, method='awism-ea,other')
     assert report['compiled'] is True and report['again'] is False
     # One entry is the probe, compiled here before; the children compiled the rest.
     assert report['here'] == [0, 0, 0, 0], report
@@ -344,19 +350,6 @@ def test_a_cache_that_another_method_warmed_compiles_on_the_children_too(tmp_pat
     assert report['compiled'] is True and report['again'] is False
     # The shared kernels load, one own kernel probes, the children compile the other.
     assert report['here'] == [0, 0, 0, 0], report
-
-
-def test_several_methods_compile_on_the_same_children(tmp_path):
-    """Each method's own kernels, asked for together: children compile all, once."""
-    entries = [entry for entry in kernel_cache._hinted('awism-ea') if entry['seconds'] < 0.5]
-    own = [dict(entry, methods=[method], seconds=0.1)
-           for entry, method in zip(entries[:4], ('one', 'two', 'one', 'two'))]
-    path = tmp_path / 'kernels.json'
-    path.write_text(json.dumps({'kernels': own}))
-    report = _precompile_run(path, tmp_path, method='one,two')
-    assert report['compiled'] is True and report['again'] is False
-    assert report['here'] == [0, 0, 0, 0], report
-    assert report['compiled_here'] == 0, report
 
 
 @pytest.mark.parametrize('seed', range(5))
