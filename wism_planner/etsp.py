@@ -252,6 +252,11 @@ def etsp_sequence(points, runs: int = 1, deadline: Deadline | None = None):
     return None if tour is None else start_at_zero(tour)
 
 
+def hilbert_order(points) -> np.ndarray:
+    """Return the visiting order of (n, 2) ``points`` along a Hilbert curve, unimproved."""
+    return runnable(_hilbert_order)(np.ascontiguousarray(points, dtype=np.float64))
+
+
 @nb.njit(cache=True, nogil=True, error_model='numpy')
 def _hilbert_order(points):
     """Visiting order along a Hilbert curve over the bounding square (2^16 cells a side)."""
@@ -509,7 +514,7 @@ def euclidean_tour(points, deadline: Deadline | None = None) -> np.ndarray:
     n = len(pts)
     if n <= 3:
         return np.arange(n)
-    tour = runnable(_hilbert_order)(pts)
+    tour = hilbert_order(pts)
     if n > 4:
         pos = np.empty(n, dtype=np.int64)
         pos[tour] = np.arange(n)

@@ -59,7 +59,7 @@ from .baselines import bisector_headings
 from .budget import Deadline, StopReason
 from .dtp import CLOCK_IN_KERNEL, leg_heading_tour, relative_gap
 from .ea import check_seed
-from .etsp import _hilbert_order, etsp_sequence, euclidean_tour, lkh_available, start_at_zero
+from .etsp import etsp_sequence, euclidean_tour, hilbert_order, lkh_available, start_at_zero
 from .exact import MAX_TARGETS
 from .exact_search import improve_tour
 from .methods import Run
@@ -304,8 +304,7 @@ def first_aid_tour(points, *, time_limit: float, turning_radius: float = 1.0, st
             sequence = etsp_sequence(unique.points, deadline=deadline.share(
                 _FIRST_AID_LKH_SHARE))
         if sequence is None:
-            sequence = start_at_zero(
-                kernel_cache.interpreted(_hilbert_order)(np.ascontiguousarray(unique.points)))
+            sequence = start_at_zero(hilbert_order(unique.points))
         if n == 1:
             headings = unique.intervals()[:, 0] % (2.0 * math.pi)
         elif n > 2 and affordable(9 * n):
