@@ -99,6 +99,21 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.xdist_group('ray'))
 
 
+def pytest_xdist_auto_num_workers(config):
+    """
+    ``-n auto``: a worker a core and one more (``PYTEST_XDIST_AUTO_NUM_WORKERS`` still rules).
+
+    The node, Ray and command-line tests wait on their processes, which leaves a core idle
+    with one worker a core (the suite on 2 cores: 196 s and 196 s with 3 workers, 221 s with
+    2, in turn in one hour).
+    """
+    if 'PYTEST_XDIST_AUTO_NUM_WORKERS' in os.environ:
+        return None
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else \
+        os.cpu_count() or 1
+    return cores + 1
+
+
 def pytest_configure(config):
     """
     Under pytest-xdist, warm every method up once, before the workers start.
