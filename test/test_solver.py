@@ -385,6 +385,36 @@ def test_an_incumbent_the_pick_did_not_beat_gets_a_bound_of_its_own():
 
 
 @pytest.mark.parametrize('vehicle', [False, True])
+@pytest.mark.parametrize('weak', [False, True])
+def test_paper_timing_takes_the_final_tour_to_the_gap_when_the_pick_loses(vehicle, weak):
+    """
+    The paper's timing (an unbounded final IRIS) ends every final tour within the gap.
+
+    The incumbent an ETSP tour (a vehicle's: its best path), its bound none or IRIS's at
+    4 headings a target; the pick a random order, whose tour loses; the budget spent.  The
+    previous code left a tour's bound as it was (CI saw gap 10 % with a 2 % tolerance,
+    under load), and a path's weak one.
+    """
+    points = random_instance(30, 1.0, 3)
+    problem = Problem(points, end='open') if vehicle else Problem(points)
+    run, sequence = run_with_an_unbounded_incumbent(problem, 0.01, 5)
+    if weak:
+        path_sequence, path_headings = run.result()[:2]
+        _, solution = problem.solve_headings(path_sequence, path_headings, k_max=4,
+                                             gap_tolerance=0.0)
+        run.offer_result(path_sequence, path_headings, solution.lower_bound)
+        _, _, cost, bound = run.result()
+        assert (cost - bound) / cost > 2.0 * PlanParameters().final.gap_tolerance
+    time.sleep(0.02)
+    run.final(unbounded=True)
+    path_sequence, _, cost, bound = run.result()
+    if not vehicle:
+        assert np.array_equal(path_sequence, sequence)
+    assert (cost - bound) / cost <= PlanParameters().final.gap_tolerance + 1e-12
+    assert bound <= dense_optimum(points, path_sequence, 1.0, 72, closed=not vehicle) + 1e-9
+
+
+@pytest.mark.parametrize('vehicle', [False, True])
 def test_an_unbounded_incumbent_is_bounded_when_the_pick_takes_all_the_time(vehicle):
     """
     The pick's IRIS cut at the deadline still leaves the incumbent's sequence a bound.

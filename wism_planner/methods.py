@@ -29,7 +29,7 @@ import numpy as np
 
 from .baselines import alternating_headings, bisector_headings, sampled_tour, tour_length
 from .budget import Deadline, StopReason
-from .dtp import leg_heading_tour, solve_dtp
+from .dtp import leg_heading_tour, relative_gap, solve_dtp
 from .ea import evolve, random_population
 from .etsp import (euclidean_tour, lkh_available, solve_atsp, start_at_zero, start_etsp,
                    warn_lkh_missing)
@@ -431,7 +431,8 @@ class Run:
         Then on the incumbent if the pick's tour did not replace it and it has no bound
         yet (a shorter tour of the local search, for instance), even without time left:
         IRIS's first iterations, kept back from the pick's, bound it.  A vehicle's best
-        path gets its IRIS also while time is left.
+        path gets its IRIS also while time is left.  ``unbounded`` (the paper's timing):
+        IRIS runs to the gap on the pick, then on the incumbent unless its bound meets it.
 
         The search's pick is the EA's best sequence: quick headings may rank it behind
         an older one, while full IRIS headings seldom do.  It starts from the
@@ -447,6 +448,13 @@ class Run:
             # The first iterations of the incumbent's IRIS (see below).
             limit -= _IRIS_MIN_SECONDS_PER_TARGET * self.n
         solution = solved = None
+
+        def settled(bound, cost):
+            # Whether the incumbent's bound spares it an IRIS once time is up: any bound,
+            # or with ``unbounded`` one within the gap.
+            return not math.isnan(bound) and (
+                not unbounded or relative_gap(cost, bound) <= self.params.final.gap_tolerance)
+
         iris = {'k_max': self.params.final.k_max,
                 'gap_tolerance': self.params.final.gap_tolerance,
                 'time_limit': None if unbounded else max(limit, 1e-4),
@@ -462,7 +470,7 @@ class Run:
             for path_sequence, path_headings in candidates:
                 if solution is not None and (
                         np.array_equal(path_sequence, solved) or self.deadline.cancelled() or
-                        self.deadline.expired() and not math.isnan(self.path[3])):
+                        self.deadline.expired() and settled(self.path[3], self.path[2])):
                     continue
                 headings, solution = self.problem.solve_headings(path_sequence, path_headings,
                                                                  **iris)
@@ -477,18 +485,18 @@ class Run:
                 iris['time_limit'] = None if unbounded else max(self.deadline.remaining(),
                                                                 1e-4)
         else:
-            # The pick, then the incumbent if it is another sequence and still unbounded
-            # (a shorter tour of the local search than the pick's).
+            # The pick, then the incumbent if it is another sequence and not settled (a
+            # shorter tour of the local search than the pick's, without a bound).
             while True:
                 solution = solve_dtp(self.points, sequence, turning_radius=self.r,
                                      initial_headings=self.inherited_headings(sequence),
                                      **iris)
                 self.offer(sequence, solution.headings, solution.lower_bound)
-                if unbounded or np.array_equal(sequence, self.sequence) or \
-                        not math.isnan(self.lower_bound) or self.deadline.cancelled():
+                if np.array_equal(sequence, self.sequence) or \
+                        settled(self.lower_bound, self.cost) or self.deadline.cancelled():
                     break
                 sequence = self.sequence
-                iris['time_limit'] = max(self.deadline.remaining(), 1e-4)
+                iris['time_limit'] = None if unbounded else max(self.deadline.remaining(), 1e-4)
         self.final_reason = solution.stop_reason
         return solution.stop_reason
 
