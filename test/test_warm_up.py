@@ -293,10 +293,17 @@ def _precompile_run(hints, tmp_path, processes='2', method='awism-ea', script=_P
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
+def _cheapest(entries, count=4):
+    """Return the ``count`` cheapest entries that take arguments, in the file's order."""
+    picked = sorted((entry for entry in entries if entry['signatures'][0]),
+                    key=lambda entry: entry['seconds'])[:count]
+    return [entry for entry in entries if entry in picked]
+
+
 def _small_hints(tmp_path, extra=()):
-    """Write the first few (cheap) awism-ea hints, then ``extra`` entries; return the path."""
+    """Write the cheapest awism-ea hints, then ``extra`` entries; return the path."""
     entries = kernel_cache._hinted('awism-ea')
-    cheap = [entry for entry in entries if entry['seconds'] < 0.5][:4]
+    cheap = _cheapest(entries)
     path = tmp_path / 'kernels.json'
     path.write_text(json.dumps({'kernels': [*cheap[:2], *extra, *cheap[2:]]}))
     return path
@@ -340,7 +347,7 @@ def test_a_cache_that_another_method_warmed_compiles_on_the_children_too(tmp_pat
 
     Before, the cheapest (shared) kernel loaded and the rest compiled in the warm-up.
     """
-    entries = [entry for entry in kernel_cache._hinted('awism-ea') if entry['seconds'] < 0.5]
+    entries = _cheapest(kernel_cache._hinted('awism-ea'))
     shared = [dict(entry, methods=['other', 'mine'], seconds=0.01) for entry in entries[:2]]
     own = [dict(entry, methods=['mine'], seconds=0.1) for entry in entries[2:4]]
     path = tmp_path / 'kernels.json'
