@@ -48,7 +48,7 @@ _LKH_POLL = 0.01
 # LKH runs in a child process: elkai holds the GIL for the whole solve (seconds at
 # n = 500), which would freeze every other thread, a ROS executor's included.  The
 # child reads a TSPLIB problem and LKH parameters (separated by a NUL byte).  It starts
-# without the site module (its .pth files took 65 of a bare start's 80 ms here), with
+# without the site module (its .pth files took 56 of a bare start's 70 ms here), with
 # elkai's folder (argv[1]) after PYTHONPATH's; where elkai is not found there, site runs.
 _CHILD = (
     'import sys\n'
