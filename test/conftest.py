@@ -32,6 +32,7 @@ from support import import_ray
 
 from wism_planner.instances import (clustered_instance, collinear_instance, random_instance,
                                     survey_instance)
+from wism_planner.threads import usable_cores
 
 # name -> factory of (n, 2) points (turning radius 1 m).
 HARD_INSTANCES = {
@@ -109,9 +110,7 @@ def pytest_xdist_auto_num_workers(config):
     """
     if 'PYTEST_XDIST_AUTO_NUM_WORKERS' in os.environ:
         return None
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else \
-        os.cpu_count() or 1
-    return cores + 1
+    return usable_cores() + 1
 
 
 def pytest_configure(config):

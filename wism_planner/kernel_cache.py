@@ -63,6 +63,8 @@ from numba.core import types
 from numba.core.registry import CPUDispatcher
 import numpy as np
 
+from .threads import usable_cores
+
 _LOGGER = logging.getLogger('wism_planner')
 _PACKAGE = __name__.rpartition('.')[0]
 HINTS = Path(__file__).with_name('kernels.json')
@@ -270,9 +272,7 @@ def compile_processes() -> int:
         wanted = 0
     if wanted >= 1:
         return wanted
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else \
-        os.cpu_count() or 1
-    return min(cores, _MAX_PROCESSES)
+    return min(usable_cores(), _MAX_PROCESSES)
 
 
 def _callees() -> dict:

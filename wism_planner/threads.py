@@ -21,8 +21,16 @@ thread that calls one leaves the interpreter free, so two threads take two cores
 """
 
 from concurrent.futures import ThreadPoolExecutor
+import os
 
 from .validation import check_integer
+
+
+def usable_cores() -> int:
+    """Return how many cores this process may use (its CPU affinity where there is one)."""
+    if hasattr(os, 'sched_getaffinity'):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 class ThreadTeam:
