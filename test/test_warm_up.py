@@ -317,11 +317,10 @@ def test_children_compile_what_an_empty_cache_lacks(tmp_path):
     miss here; on the now warm cache precompile starts no children.  Two methods asked
     for together (half the kernels another method's alone) share the children.
     """
-    path = _small_hints(tmp_path)
-    entries = json.loads(path.read_text())['kernels']
-    for entry in entries[2:]:
-        entry['methods'] = ['other']
-    path.write_text(json.dumps({'kernels': entries}))
+    cheap = _cheapest(kernel_cache._hinted('awism-ea'))
+    path = tmp_path / 'kernels.json'
+    path.write_text(json.dumps({'kernels': [*cheap[:2], *(dict(entry, methods=['other'])
+                                                          for entry in cheap[2:])]}))
     report = _precompile_run(path, tmp_path, method='awism-ea,other')
     assert report['compiled'] is True and report['again'] is False
     # One entry is the probe, compiled here before; the children compiled the rest.
