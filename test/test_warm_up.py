@@ -20,7 +20,6 @@ warm-up writes when numba's cache held every kernel.
 """
 
 import ast
-import concurrent.futures
 import importlib
 import itertools
 import json
@@ -76,79 +75,105 @@ def shapes(rng, sizes):
                        {'heading_intervals': tolerance_intervals(headings, 0.0)})
 """
 
-# Runs in a fresh process: warm_up alone, then a battery of requests; prints the kernels
-# whose compiled signatures changed in between (numba's dispatchers keep the record), the
-# functions numba compiled during the battery (its compile events: these also see the
-# object-mode blocks inside kernels, which no dispatcher's signatures show), whether the
-# warm-up compiled any kernel, whether it loaded the warm-up record, and the signatures
-# held at the end.
-_BATTERY = _SIGNATURES + _SHAPES + r"""
-import json, logging, sys
+# Runs each method's battery (argv: a folder for the records, the methods) in fresh
+# processes: forks of one that imported the package and loaded no kernel (an interpreter
+# and the imports cost ~1 CPU-s a process; there are ~18), two at a time (the runs are
+# CPU-bound), each method's one after another on its own record directory until one loads
+# the record: the first warms up by planning and writes the record, the next loads it (a
+# first run that compiled, on a cold numba cache, writes none; the second then writes it).
+# A run: warm_up alone, then a battery of requests; it reports the kernels whose compiled
+# signatures changed in between (numba's dispatchers keep the record), the functions numba
+# compiled during the battery (its compile events: these also see the object-mode blocks
+# inside kernels, which no dispatcher's signatures show), whether the warm-up compiled any
+# kernel, whether it loaded the warm-up record, and the signatures held at the end.
+# Prints every method's runs, or the failing run's traceback.
+_BATTERIES = _SIGNATURES + _SHAPES + r"""
+import json, logging, os, sys, traceback
 import numba, numba.core.event, numpy as np
 from wism_planner import plan_tour
 from wism_planner.solver import warm_up
 
-class Messages(logging.Handler):
+def battery(method):
     seen = []
-    def emit(self, record):
-        self.seen.append(record.getMessage())
+    class Messages(logging.Handler):
+        def emit(self, record):
+            seen.append(record.getMessage())
+    logger = logging.getLogger('wism_planner')
+    logger.setLevel(logging.DEBUG)
+    logger.addHandler(Messages())
+    warm_up(method)
+    compiled = any(sum(value.stats.cache_misses.values())
+                   for module in list(sys.modules.values()) for value in vars(module).values()
+                   if isinstance(value, numba.core.registry.CPUDispatcher))
+    recorded = any('from the warm-up record' in message for message in seen)
+    before = signatures()
+    rng = np.random.default_rng(11)
+    with numba.core.event.install_recorder('numba:compile') as compile_events:
+        for points, variants in shapes(rng, (1, 2, 3, 5, 8, 9, 40)):
+            for keywords in variants:
+                tour = plan_tour(points, time_limit=0.05, method=method, **keywords)
+                tour.sample(0.2)
+            plan_tour(np.vstack([points, points[:2]]), time_limit=0.05, method=method)
+            if method == 'awism-ea' and len(points) > 1:
+                plan_tour(points[1:], time_limit=0.05, initial=tour)
+    after = signatures()
+    battery_compiles = sorted({event.data['dispatcher'].py_func.__qualname__
+                               for _, event in compile_events.buffer})
+    return {'changed': {k: [before.get(k), v] for k, v in after.items()
+                        if before.get(k) != v},
+            'battery_compiles': battery_compiles,
+            'compiled': compiled, 'recorded': recorded, 'held': after}
 
-logger = logging.getLogger('wism_planner')
-logger.setLevel(logging.DEBUG)
-logger.addHandler(Messages())
+def start(method, records, report):
+    pid = os.fork()
+    if pid == 0:
+        code = 0
+        try:
+            os.environ['WISM_PLANNER_CACHE_DIR'] = records
+            result = battery(method)
+        except BaseException:
+            result, code = traceback.format_exc(), 1
+        with open(report, 'w') as stream:
+            json.dump(result, stream)
+        os._exit(code)
+    return pid
 
-method = sys.argv[1]
-warm_up(method)
-compiled = any(sum(value.stats.cache_misses.values())
-               for module in list(sys.modules.values()) for value in vars(module).values()
-               if isinstance(value, numba.core.registry.CPUDispatcher))
-recorded = any('from the warm-up record' in message for message in Messages.seen)
-before = signatures()
-rng = np.random.default_rng(11)
-with numba.core.event.install_recorder('numba:compile') as compile_events:
-    for points, variants in shapes(rng, (1, 2, 3, 5, 8, 9, 40)):
-        for keywords in variants:
-            tour = plan_tour(points, time_limit=0.05, method=method, **keywords)
-            tour.sample(0.2)
-        plan_tour(np.vstack([points, points[:2]]), time_limit=0.05, method=method)
-        if method == 'awism-ea' and len(points) > 1:
-            plan_tour(points[1:], time_limit=0.05, initial=tour)
-after = signatures()
-battery_compiles = sorted({event.data['dispatcher'].py_func.__qualname__
-                           for _, event in compile_events.buffer})
-print(json.dumps({'changed': {k: [before.get(k), v] for k, v in after.items()
-                              if before.get(k) != v},
-                  'battery_compiles': battery_compiles,
-                  'compiled': compiled, 'recorded': recorded, 'held': after}))
+# Imports every module, as a battery's own call would after its warm-up; loads no kernel,
+# so that each fork starts as a fresh process would.
+assert not any(signatures().values()), signatures()
+folder, methods = sys.argv[1], sys.argv[2:]
+pending = [(method, os.path.join(folder, method)) for method in methods]
+runs = {method: [] for method in methods}
+running = {}
+while pending or running:
+    while pending and len(running) < 2:
+        method, records = pending.pop(0)
+        report = os.path.join(folder, f'{method}-{len(runs[method])}.json')
+        running[start(method, records, report)] = method, records, report
+    pid, status = os.wait()
+    method, records, report = running.pop(pid)
+    result = f'wait status {status}'
+    if os.path.exists(report):  # not where the run died before it could write
+        with open(report) as stream:
+            result = json.load(stream)
+    if status != 0 or not isinstance(result, dict):
+        runs[method] = result
+        continue
+    runs[method].append(result)
+    if len(runs[method]) < 3 and not result['recorded']:
+        pending.append((method, records))
+print(json.dumps(runs))
 """
-
-
-def _warm_up_runs(method, record_dir):
-    """
-    Run the battery in fresh processes on a private record directory until one loads it.
-
-    A cold numba cache: the first run compiles (in child processes, then it writes the
-    record too; on one core in its own, then the second writes it), the next loads it.
-    Returns the runs' reports, or the failing run's stderr.
-    """
-    env = dict(os.environ, WISM_PLANNER_CACHE_DIR=str(record_dir))
-    runs = []
-    while len(runs) < 3 and not (runs and runs[-1]['recorded']):
-        result = subprocess.run([sys.executable, '-c', _BATTERY, method], capture_output=True,
-                                text=True, timeout=600, env=env)
-        if result.returncode != 0:
-            return result.stderr
-        runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
-    return runs
 
 
 @pytest.fixture(scope='module')
 def warm_up_runs(tmp_path_factory):
-    """Every method's runs, two methods at a time (one a core: the runs are CPU-bound)."""
-    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        futures = {method: pool.submit(_warm_up_runs, method, tmp_path_factory.mktemp(method))
-                   for method in METHODS}
-        return {method: future.result() for method, future in futures.items()}
+    """Every method's runs (see _BATTERIES), or the failing run's traceback."""
+    folder = tmp_path_factory.mktemp('records')
+    result = subprocess.run([sys.executable, '-c', _BATTERIES, str(folder), *METHODS],
+                            capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.strip().splitlines()[-1])
 
 
 @pytest.mark.parametrize('method', METHODS)
