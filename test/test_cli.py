@@ -71,13 +71,13 @@ def test_cli_random_instance_in_file_order(capsys):
     (['--random', '5', '--turning-radius', '-1'], 'turning_radius'),
     (['--random', '1099511627776'], 'not enough memory'),
 ])
-def test_cli_bad_input_exits_2_without_traceback(args, message):
+def test_cli_bad_input_exits_2_without_traceback(args, message, capsys):
     """Bad files and arguments print the reason and exit with code 2, never a traceback."""
-    result = subprocess.run([sys.executable, '-m', 'wism_planner.cli', 'dtp', *args],
-                            capture_output=True, text=True)
-    assert result.returncode == 2
-    assert message in result.stderr
-    assert 'Traceback' not in result.stderr
+    # The entry points exit with what the mains return (the entry point test runs one);
+    # a traceback would be an exception here.
+    assert dtp_main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and 'Traceback' not in err
 
 
 def test_cli_reports_the_bad_line(tmp_path, capsys):
@@ -136,14 +136,11 @@ def test_plan_writes_json_csv_and_picture(tmp_path, capsys):
     (['--random', '10', '--bound', '0'], '--bound must be'),
     (['--random', '10', '--bound', '1', '--end', 'open'], 'closed tours with free headings'),
 ])
-def test_plan_bad_input_exits_2_without_traceback(args, message):
+def test_plan_bad_input_exits_2_without_traceback(args, message, capsys):
     """wism-plan reports bad files and arguments with exit code 2, never a traceback."""
-    program = 'import sys; from wism_planner.cli import plan_main; sys.exit(plan_main())'
-    result = subprocess.run([sys.executable, '-c', program, *args], capture_output=True,
-                            text=True)
-    assert result.returncode == 2
-    assert message in result.stderr
-    assert 'Traceback' not in result.stderr
+    assert plan_main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and 'Traceback' not in err
 
 
 @pytest.mark.parametrize('main', [plan_main, dtp_main])
@@ -331,22 +328,23 @@ def test_a_z_column_rides_along_to_the_csv_path(tmp_path):
 @pytest.mark.parametrize('umask, mode', [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
 def test_outputs_honour_the_umask(tmp_path, umask, mode):
     """Every file written gets the mode a plain open() would (mkstemp's 0600 used to stay)."""
-    program = ('import os, sys; os.umask(int(sys.argv[1])); from wism_planner.cli import '
-               'plan_main; sys.exit(plan_main(sys.argv[2:]))')
     outputs = [tmp_path / name for name in ('tour.json', 'path.csv', 'tour.png')]
-    result = subprocess.run(
-        [sys.executable, '-c', program, str(umask), '--random', '12', '--time-limit', '0.2',
-         '--quiet', '--json', str(outputs[0]), '--csv-path', str(outputs[1]), '--plot',
-         str(outputs[2])], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
+    previous = os.umask(umask)
+    try:
+        code = plan_main(['--random', '12', '--time-limit', '0.2', '--quiet', '--json',
+                          str(outputs[0]), '--csv-path', str(outputs[1]), '--plot',
+                          str(outputs[2])])
+    finally:
+        os.umask(previous)
+    assert code == 0
     assert [oct(path.stat().st_mode & 0o777) for path in outputs] == [oct(mode)] * 3
 
 
-def run_with_stderr(stderr, *flags):
+def run_with_stderr(stderr, *flags, time_limit=2.0):
     program = ('import sys; from wism_planner.cli import plan_main; '
                'sys.exit(plan_main(sys.argv[1:]))')
     return subprocess.run([sys.executable, '-c', program, '--random', '60', '--time-limit',
-                           '2', '--seed', '1', *flags], stdout=subprocess.DEVNULL,
+                           str(time_limit), '--seed', '1', *flags], stdout=subprocess.DEVNULL,
                           stderr=stderr, timeout=120)
 
 
@@ -363,7 +361,8 @@ def test_progress_on_a_pipe_is_a_line_per_phase_and_none_when_quiet(tmp_path):
                       phase != phases[k - 1]]
     assert len(lines) >= 2 and 'cost' in lines[-1]
     with open(log, 'w') as stream:
-        assert run_with_stderr(stream, '--quiet').returncode == 0
+        # (Without --quiet a plan of any budget draws at least its final line.)
+        assert run_with_stderr(stream, '--quiet', time_limit=0.3).returncode == 0
     assert 'planning [' not in log.read_text()
 
 
