@@ -138,9 +138,15 @@ def start(method, records, report):
         os._exit(code)
     return pid
 
-# Imports every module, as a battery's own call would after its warm-up; loads no kernel,
-# so that each fork starts as a fresh process would.
-assert not any(signatures().values()), signatures()
+# Every module, as a battery's signatures() imports them after its warm-up, but the node's:
+# rclpy starts two threads at import, which a fork would leave holding whatever they held.
+# No kernel loaded, so that each fork starts as a fresh process would.
+for info in pkgutil.iter_modules(wism_planner.__path__):
+    if info.name != 'node':
+        importlib.import_module('wism_planner.' + info.name)
+assert not any(value.signatures for module in list(sys.modules.values())
+               for value in vars(module).values()
+               if isinstance(value, numba.core.registry.CPUDispatcher))
 folder, methods = sys.argv[1], sys.argv[2:]
 pending = [(method, os.path.join(folder, method)) for method in methods]
 runs = {method: [] for method in methods}
