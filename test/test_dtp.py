@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from support import dense_optimum, leg_lengths
-from wism_planner.dtp import (iris_kernel, leg_heading_cost, leg_heading_tour, leg_headings,
-                              solve_dtp)
+from wism_planner.dtp import (_block_offsets, _shortest_walk, iris_kernel, leg_heading_cost,
+                              leg_heading_tour, leg_headings, solve_dtp)
 from wism_planner.dubins import dubins_length
 from wism_planner.instances import random_instance
 
@@ -42,6 +42,29 @@ def test_iris_brackets_dense_sampling(n, seed):
     k360 = dense_optimum(points, sequence, 1.0, 360)
     assert solution.lower_bound <= k360 + 1e-9
     assert solution.cost <= k360 * 1.002
+
+
+@pytest.mark.parametrize('closed', [True, False])
+@pytest.mark.parametrize('seed', range(6))
+def test_the_shortest_walk_is_the_best_choice_of_states(closed, seed):
+    """Brute force over every choice of one state per location; blocks wider than used."""
+    rng = np.random.default_rng(seed)
+    for n in range(1, 5):
+        counts = rng.integers(1, 5, n)
+        rows = counts + rng.integers(0, 3, n)
+        offsets = _block_offsets(rows, closed)
+        weights = rng.uniform(0.0, 10.0, offsets[-1])
+        choice = np.zeros(n, dtype=np.int64)
+        cost = _shortest_walk(weights, offsets, rows, counts, closed, choice)
+
+        def walk(states):
+            edges = n if closed else n - 1
+            return sum(weights[offsets[e] + states[e] * rows[(e + 1) % n] + states[(e + 1) % n]]
+                       for e in range(edges))
+
+        best = min(walk(states) for states in itertools.product(*map(range, counts)))
+        assert cost == pytest.approx(best, rel=1e-12)
+        assert np.all(choice < counts) and walk(choice) == pytest.approx(cost, rel=1e-12)
 
 
 def straight_run(count, spacing, angle):

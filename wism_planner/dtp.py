@@ -276,8 +276,8 @@ def _shortest_walk(weights, offsets, rows, counts, closed, choice):
     ``weights[offsets[e] + a * rows[e + 1] + b]`` (see :func:`_block_offsets`) is the
     cost from state a at location e to state b at the next location.  Closed walks
     return to the starting state: one DP pass per state of the location with the
-    fewest states, O(min k * sum k_i k_(i+1)).  Writes the chosen state per location
-    into ``choice`` and returns the walk's cost.
+    fewest states, O(min k * sum k_i k_(i+1)) (its last step only into the start).
+    Writes the chosen state per location into ``choice`` and returns the walk's cost.
     """
     n = counts.shape[0]
     cap = counts.max()
@@ -305,7 +305,7 @@ def _shortest_walk(weights, offsets, rows, counts, closed, choice):
             else:
                 for a in range(counts[i]):
                     f[a] = 0.0
-            for step in range(n_edges):
+            for step in range(n - 1):
                 e = (first + step) % n
                 k = (e + 1) % n
                 for b in range(counts[k]):
@@ -326,7 +326,17 @@ def _shortest_walk(weights, offsets, rows, counts, closed, choice):
                     f[b] = g[b]
                 i = k
             if closed:
-                total = f[start]
+                # The step that closes the walk: only into the start state (O(k) a
+                # start, not O(k k_first); for two locations a whole order of k less).
+                row = offsets[i] + start
+                total = np.inf
+                for a in range(counts[i]):
+                    v = f[a] + weights[row + a * rows[first]]
+                    if v < total:
+                        total = v
+                        if rep == 1:
+                            back[first, start] = a
+                i = first
                 end = start
             else:
                 end = 0
