@@ -128,10 +128,11 @@ def test_a_proof_that_needs_more_than_the_budget_ends_in_time_with_a_valid_bound
     Two targets 2.5-3.5 rho apart: IRIS's bound closes slowly (its gap halves per doubling).
 
     With a tenth of the default tolerance the proof needs more than the finest resolution
-    (4096, over a second); before, the refinement ran to it whatever the budget.
+    (4096: 0.13 s here, 0.69 s before its walks' last step went only into their
+    start); before, the refinement ran to it whatever the budget.
     """
     points = np.array([[0.0, 0.0], [distance, 0.0]])
-    tour = plan_tour(points, time_limit=0.1, gap_tolerance=1e-4)
+    tour = plan_tour(points, time_limit=0.02, gap_tolerance=1e-4)
     assert tour.elapsed < 0.5
     assert tour.stop_reason == StopReason.TIME_LIMIT
     # The dense optimum is a feasible tour's length: at least the optimum.
