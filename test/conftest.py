@@ -77,20 +77,33 @@ def fail_chunks(failure_file):
     failure_file.unlink(missing_ok=True)
 
 
-@pytest.fixture(scope='module')
+# The local Ray instance of the tests marked ``ray`` that run in a row, while it runs.
+_RAY = []
+
+
+@pytest.fixture
 def ray_instance(failure_file):
     """
-    Start one local Ray instance for a module's Ray tests (it takes about 6 s to start).
+    Return the local Ray instance, started by the first of a row of Ray tests (~6 s).
 
     ``run_tasks`` uses a running instance as it is; the paper benchmark's test starts and
-    stops its own, in its subprocess.  Stopped with the module: tests of other modules
-    check that no child process outlives them.
+    stops its own, in its subprocess.  Under pytest-xdist the tests marked ``ray`` run in
+    one worker, one after another, so test_cluster's and test_training's share one start
+    (4.5 CPU-s); :func:`pytest_runtest_teardown` stops it after the last of the row:
+    the tests after it check that no child process outlives them.
     """
-    ray = import_ray()
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             logging_level=logging.WARNING)
-    yield ray
-    ray.shutdown()
+    if not _RAY:
+        ray = import_ray()
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
+                 logging_level=logging.WARNING)
+        _RAY.append(ray)
+    return _RAY[0]
+
+
+def pytest_runtest_teardown(item, nextitem):
+    """Stop the Ray instance when the next test is none marked ``ray`` (or there is none)."""
+    if _RAY and (nextitem is None or nextitem.get_closest_marker('ray') is None):
+        _RAY.pop().shutdown()
 
 
 def pytest_collection_modifyitems(items):
