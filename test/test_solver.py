@@ -172,24 +172,28 @@ def test_two_threads_leave_no_search_thread_behind(cancelled):
     warm_up()
     cancel = threading.Event()
     cancel_at = []
+    searching = []
 
     def on_progress(progress):
+        searching.append(any(t.name == 'wism_local_search' for t in threading.enumerate()))
         if cancelled and progress.phase == 'memetic' and not cancel_at:
             cancel_at.append(time.perf_counter() + 0.2)
             threading.Timer(0.2, cancel.set).start()
 
     t0 = time.perf_counter()
-    tour = plan_tour(points, time_limit=3.0, seed=2, threads=2, on_progress=on_progress,
+    tour = plan_tour(points, time_limit=1.5, seed=2, threads=2, on_progress=on_progress,
                      should_stop=cancel.is_set)
     end = time.perf_counter()
     assert sorted(tour.sequence) == list(range(100))
+    # The second trajectory ran during the plan, and ended with it.
+    assert any(searching)
     assert not [t for t in threading.enumerate() if t.name == 'wism_local_search']
     if cancelled:
         assert cancel.is_set() and tour.stop_reason == 'cancelled'
         assert end - cancel_at[0] < 1.0
     else:
         assert tour.stop_reason == 'time_limit'
-        assert end - t0 < 3.0 + 0.5
+        assert end - t0 < 1.5 + 0.5
 
 
 def test_progress_reports_the_incumbent_true_length():
