@@ -93,6 +93,11 @@ import numba, numba.core.event, numpy as np
 from wism_planner import plan_tour
 from wism_planner.solver import warm_up
 
+def kernels():
+    # Every numba kernel of every module loaded, the package's and others'.
+    return [value for module in list(sys.modules.values()) for value in vars(module).values()
+            if isinstance(value, numba.core.registry.CPUDispatcher)]
+
 def battery(method):
     seen = []
     class Messages(logging.Handler):
@@ -102,9 +107,7 @@ def battery(method):
     logger.setLevel(logging.DEBUG)
     logger.addHandler(Messages())
     warm_up(method)
-    compiled = any(sum(value.stats.cache_misses.values())
-                   for module in list(sys.modules.values()) for value in vars(module).values()
-                   if isinstance(value, numba.core.registry.CPUDispatcher))
+    compiled = any(sum(kernel.stats.cache_misses.values()) for kernel in kernels())
     recorded = any('from the warm-up record' in message for message in seen)
     before = signatures()
     rng = np.random.default_rng(11)
@@ -144,9 +147,7 @@ def start(method, records, report):
 for info in pkgutil.iter_modules(wism_planner.__path__):
     if info.name != 'node':
         importlib.import_module('wism_planner.' + info.name)
-assert not any(value.signatures for module in list(sys.modules.values())
-               for value in vars(module).values()
-               if isinstance(value, numba.core.registry.CPUDispatcher))
+assert not any(kernel.signatures for kernel in kernels())
 folder, methods = sys.argv[1], sys.argv[2:]
 pending = [(method, os.path.join(folder, method)) for method in methods]
 runs = {method: [] for method in methods}
