@@ -135,9 +135,10 @@ CANCEL_CASES = [(method, phase) for method in METHODS
 @pytest.mark.parametrize('method, phase', CANCEL_CASES)
 def test_cancel_in_every_phase_ends_promptly(method, phase):
     """should_stop set when the run enters a phase: it returns quickly with a valid tour."""
-    # LKH's tour of 200 targets comes in 0.3 s, of 300 in 0.9 s (before the later phases);
-    # 'aa' plans 200 in less than 0.3 s.
-    n = 300 if method in ('aa', 'sa') else 200
+    # The methods without phases are cancelled by a timer.  LKH's tour of 200 targets comes
+    # in 0.3 s, of 300 in 0.9 s (before the later phases); 'aa' plans 200 in less than 0.3 s.
+    timed = not METHOD_PHASES[method]
+    n = 300 if timed else 200
     points = random_instance(n, 1.0, seed=5)
     stop = threading.Event()
     stopped_at = []
@@ -152,7 +153,7 @@ def test_cancel_in_every_phase_ends_promptly(method, phase):
             cancel()
 
     timer = None
-    if method in ('aa', 'sa'):
+    if timed:
         timer = threading.Timer(float(phase.split()[1]), cancel)
         timer.start()
     # The EA's generation cap lets the run reach the final IRIS within seconds (exact
