@@ -455,9 +455,13 @@ class Run:
             return not math.isnan(bound) and (
                 not unbounded or relative_gap(cost, bound) <= self.params.final.gap_tolerance)
 
+        def budget(seconds):
+            # An IRIS's time limit: none under the paper's timing, else at least 0.1 ms.
+            return None if unbounded else max(seconds, 1e-4)
+
         iris = {'k_max': self.params.final.k_max,
                 'gap_tolerance': self.params.final.gap_tolerance,
-                'time_limit': None if unbounded else max(limit, 1e-4),
+                'time_limit': budget(limit),
                 'should_stop': self.deadline.cancelled}
         if self.vehicle:
             # IRIS on the whole path: the pick's best path, then, while time is left (or
@@ -482,8 +486,7 @@ class Run:
                     self.offer_path(path_sequence,
                                     np.mod(middle[:, 0] + 0.5 * middle[:, 1], 2.0 * math.pi))
                 solved = path_sequence
-                iris['time_limit'] = None if unbounded else max(self.deadline.remaining(),
-                                                                1e-4)
+                iris['time_limit'] = budget(self.deadline.remaining())
         else:
             # The pick, then the incumbent if it is another sequence and not settled (a
             # shorter tour of the local search than the pick's, without a bound).
@@ -496,7 +499,7 @@ class Run:
                         settled(self.lower_bound, self.cost) or self.deadline.cancelled():
                     break
                 sequence = self.sequence
-                iris['time_limit'] = None if unbounded else max(self.deadline.remaining(), 1e-4)
+                iris['time_limit'] = budget(self.deadline.remaining())
         self.final_reason = solution.stop_reason
         return solution.stop_reason
 
