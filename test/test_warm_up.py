@@ -27,6 +27,7 @@ import os
 from pathlib import Path
 import pickle
 import pkgutil
+import shutil
 import subprocess
 import sys
 
@@ -245,6 +246,36 @@ def test_an_unwritable_record_directory_costs_nothing(tmp_path, monkeypatch):
     assert kernel_cache.load('awism-ea', False) is False
     monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(tmp_path / 'records'))
     kernel_cache.record('awism-ea', False)
+    assert kernel_cache.load('awism-ea', False) is True
+
+
+def test_another_install_keeps_its_own_record(tmp_path, monkeypatch):
+    """A copy of the package with other sources, sharing the record directory, leaves ours."""
+    records = tmp_path / 'records'
+    monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(records))
+    assert dubins_length((0.0, 0.0, 0.0), (3.0, 0.0, 0.0)) == pytest.approx(3.0)
+    kernel_cache.record('awism-ea', False)
+    package = Path(wism_planner.__file__).parent
+    copy = tmp_path / 'other' / 'wism_planner'
+    shutil.copytree(package, copy, ignore=shutil.ignore_patterns('__pycache__'))
+    with open(copy / 'etsp.py', 'a') as stream:
+        stream.write('# another version\n')
+    # The copy is imported by its location: an editable install's finder would win over
+    # PYTHONPATH.
+    script = ('import importlib.util, sys, numpy as np\n'
+              "spec = importlib.util.spec_from_file_location('wism_planner', sys.argv[1] + "
+              "'/__init__.py', submodule_search_locations=[sys.argv[1]])\n"
+              "sys.modules['wism_planner'] = importlib.util.module_from_spec(spec)\n"
+              "spec.loader.exec_module(sys.modules['wism_planner'])\n"
+              'from wism_planner import etsp, kernel_cache\n'
+              'assert kernel_cache.__file__.startswith(sys.argv[1]), kernel_cache.__file__\n'
+              'etsp._dist(np.zeros((2, 2)), 0, 1)\n'
+              "kernel_cache.record('awism-ea', False)\n")
+    environment = {**os.environ, 'NUMBA_CACHE_DIR': str(tmp_path / 'numba')}
+    result = subprocess.run([sys.executable, '-c', script, str(copy)], env=environment,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert len(list(records.iterdir())) == 2
     assert kernel_cache.load('awism-ea', False) is True
 
 

@@ -27,8 +27,8 @@ by numba's and Python's versions: after any change the plans run again and write
 one.
 
 The records go to ``WISM_PLANNER_CACHE_DIR``, else ``NUMBA_CACHE_DIR``, else
-``~/.cache/wism_planner`` (``$XDG_CACHE_HOME``).  A directory that cannot be written
-only costs the saving.
+``~/.cache/wism_planner`` (``$XDG_CACHE_HOME``), one per method, Python version and
+install directory.  A directory that cannot be written only costs the saving.
 
 On an empty cache (a fresh install, an upgrade), or one that another method warmed, the
 kernels compile on every core first:
@@ -71,6 +71,11 @@ HINTS = Path(__file__).with_name('kernels.json')
 # Compiling processes at most: past the longest chain of callees more add little.
 _MAX_PROCESSES = 8
 _CHILD_EXIT_SECONDS = 5.0
+# A record per install (its directory): two installs that share a record directory (a
+# checkout beside a release) would otherwise overwrite each other's record at every start,
+# and each would warm up by planning (1.9 s instead of 0.6 s).  An upgrade in place
+# overwrites its own.
+_INSTALL = hashlib.sha256(str(Path(__file__).resolve().parent).encode()).hexdigest()[:12]
 
 
 # Interpreted copies of kernels (see interpreted()), and the threads that run them.
@@ -133,7 +138,8 @@ def _key(method: str, with_model: bool) -> str:
 
 def _path(method: str, with_model: bool) -> Path:
     model = '-model' if with_model else ''
-    return record_dir() / f'warm-up-{method}{model}-py{sys.version_info[0]}{sys.version_info[1]}'
+    return record_dir() / (f'warm-up-{method}{model}-py{sys.version_info[0]}'
+                           f'{sys.version_info[1]}-{_INSTALL}')
 
 
 def record(method: str, with_model: bool) -> None:
