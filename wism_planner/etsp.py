@@ -332,7 +332,9 @@ def neighbour_lists(points, k):
     return out
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+# Inlined: a call's reference counting of ``points`` cost more than the distance
+# (exact_search's helpers say where).
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _dist(points, a, b):
     dx = points[a, 0] - points[b, 0]
     dy = points[a, 1] - points[b, 1]

@@ -103,13 +103,20 @@ _SHORT_SEGMENT = 3
 _MAX_SEGMENT = 30
 PI = math.pi
 
+# The small helpers that take the tour's arrays (here and etsp._dist) are inlined: a call
+# passes each array with an atomic reference-count increment and decrement, 14 % of the
+# iterated search's time at n = 100, d = 10 (perf).  Inlined, the same kicks and moves
+# run faster (benchmarks/exact_search.py, side by side, n = 100 / 500, d = 1 and 10:
+# kicks per second +11 to +26 %, descents 12-16 % shorter); the compile takes as long.
+# Inlining the moves themselves into _descend gained nothing more.
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _leg(pts, a, ha, b, hb):
     return dubins_length_kernel(pts[a, 0], pts[a, 1], ha, pts[b, 0], pts[b, 1], hb, 1.0)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _tour_leg(pts, a, ha, b, hb, memo):
     """
     Return the leg a -> b of the tour: from ``memo`` if a's row holds these ends.
@@ -129,12 +136,12 @@ def _tour_leg(pts, a, ha, b, hb, memo):
     return length
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _direction(pts, a, b):
     return math.atan2(pts[b, 1] - pts[a, 1], pts[b, 0] - pts[a, 0])
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _via(pts, x, hx, t, y, hy):
     """
     Return the legs x -> t -> y with x's and y's headings fixed, for :func:`_via_cost`.
@@ -158,7 +165,7 @@ def _via_cost(via, h):
         chord_length(ux2, uy2, d2, s, c, h, sy, cy, hy)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _place(pts, via, x, t, y, current, best):
     """
     Return (cost, heading) of the best sampled heading of t between x and y.
@@ -275,13 +282,13 @@ def _activate_around(tour, pos, active, t):
         active[tour[(i + k) % n]] = True
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _oriented_leg(pts, a, ha, b, hb, direction):
     """Return the leg between a and b in tour order: a -> b for ``direction`` 1, else b -> a."""
     return _leg(pts, a, ha, b, hb) if direction == 1 else _leg(pts, b, hb, a, ha)
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def _oriented_tour_leg(pts, a, ha, b, hb, direction, memo):
     """Return the tour's leg between a and b, as :func:`_oriented_leg`, by :func:`_tour_leg`."""
     return _tour_leg(pts, a, ha, b, hb, memo) if direction == 1 else \
