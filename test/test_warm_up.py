@@ -357,8 +357,16 @@ def _precompile_run(hints, tmp_path, processes='2', method='awism-ea', script=_P
 
 
 def _cheapest(entries, count=4):
-    """Return the ``count`` cheapest entries that take arguments, in the file's order."""
-    picked = sorted((entry for entry in entries if entry['signatures'][0]),
+    """
+    Return the ``count`` cheapest entries that take arguments, in the file's order.
+
+    Only kernels that call no other kernel: compiling one compiles nothing else.
+    """
+    for entry in entries:
+        importlib.import_module(entry['kernel'].partition(':')[0])
+    callees = kernel_cache._callees()
+    picked = sorted((entry for entry in entries
+                     if entry['signatures'][0] and not callees.get(entry['kernel'])),
                     key=lambda entry: entry['seconds'])[:count]
     return [entry for entry in entries if entry in picked]
 
