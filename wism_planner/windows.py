@@ -78,7 +78,11 @@ def canonical_window(idx):
             break
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+# The key and the table lookup are inlined into the surrogate's window evaluations: a
+# call passes its arrays with atomic reference counting, which took longer than the
+# work (2000 EA generations at n = 100 in 0.76-0.80 s, 0.46-0.61 s inlined, the same
+# search).
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def canonical_key(idx, n):
     """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
     m = idx.shape[0]
@@ -89,7 +93,7 @@ def canonical_key(idx, n):
     return key
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def window_key_kernel(sequence, start, idx):
     """Fill ``idx`` with the window at ``start`` in canonical orientation; return its key."""
     m = idx.shape[0]
@@ -142,7 +146,7 @@ def _bucket(key, shift):
     return np.int64((np.uint64(key) * _HASH_MULTIPLIER) >> np.uint64(shift)) * 2
 
 
-@nb.njit(cache=True, nogil=True, error_model='numpy')
+@nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def lookup(keys, values, stats, key):
     """
     Return the bucket's first slot and whether ``key`` is cached, moved to that slot.
