@@ -249,28 +249,70 @@ def test_an_unwritable_record_directory_costs_nothing(tmp_path, monkeypatch):
     assert kernel_cache.load('awism-ea', False) is True
 
 
+# Imports a copy of the package (argv[1]) by its location: an editable install's finder
+# would win over PYTHONPATH.
+_IMPORT_COPY = (
+    'import importlib.util, sys\n'
+    "spec = importlib.util.spec_from_file_location('wism_planner', sys.argv[1] + "
+    "'/__init__.py', submodule_search_locations=[sys.argv[1]])\n"
+    "sys.modules['wism_planner'] = importlib.util.module_from_spec(spec)\n"
+    "spec.loader.exec_module(sys.modules['wism_planner'])\n")
+
+
+def _package_copy(tmp_path) -> Path:
+    """Copy the package's files (no caches) under tmp_path; return the copy's directory."""
+    copy = tmp_path / 'other' / 'wism_planner'
+    shutil.copytree(Path(wism_planner.__file__).parent, copy,
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    return copy
+
+
+def test_a_changed_callee_in_another_module_compiles_its_callers_again(tmp_path):
+    """
+    A kernel's cache is keyed by its own file in numba, but its code holds its callees'.
+
+    In a copy of the package, dtp.clamp_heading (which calls dubins._mod2pi) is cached;
+    then only dubins.py changes (_mod2pi turned by 1000 rad): the caller must compute
+    with the new callee, not load the old one.  Unchanged sources load from the cache.
+    """
+    copy = _package_copy(tmp_path)
+    script = _IMPORT_COPY + (
+        'from wism_planner import dtp\n'
+        'print(dtp.clamp_heading(0.5, 0.0, 1.0), '
+        'sum(dtp.clamp_heading.stats.cache_hits.values()))\n')
+    environment = {**os.environ, 'NUMBA_CACHE_DIR': str(tmp_path / 'numba')}
+
+    def run():
+        result = subprocess.run([sys.executable, '-c', script, str(copy)], env=environment,
+                                capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0, result.stderr
+        value, hits = result.stdout.split()
+        return float(value), int(hits)
+
+    # 0.5 lies in the interval [0, 1]: it is returned as it is.
+    assert run() == (0.5, 0)
+    assert run() == (0.5, 1)
+    with open(copy / 'dubins.py', 'a') as stream:
+        stream.write('\n\n@nb.njit(cache=True)\ndef _mod2pi(x):\n    return x + 1000.0\n')
+    # Now 1000.5 rad past the interval's start: clamped to its nearer end, 0.
+    assert run() == (0.0, 0)
+
+
 def test_another_install_keeps_its_own_record(tmp_path, monkeypatch):
     """A copy of the package with other sources, sharing the record directory, leaves ours."""
     records = tmp_path / 'records'
     monkeypatch.setenv('WISM_PLANNER_CACHE_DIR', str(records))
     assert dubins_length((0.0, 0.0, 0.0), (3.0, 0.0, 0.0)) == pytest.approx(3.0)
     kernel_cache.record('awism-ea', False)
-    package = Path(wism_planner.__file__).parent
-    copy = tmp_path / 'other' / 'wism_planner'
-    shutil.copytree(package, copy, ignore=shutil.ignore_patterns('__pycache__'))
+    copy = _package_copy(tmp_path)
     with open(copy / 'etsp.py', 'a') as stream:
         stream.write('# another version\n')
-    # The copy is imported by its location: an editable install's finder would win over
-    # PYTHONPATH.
-    script = ('import importlib.util, sys, numpy as np\n'
-              "spec = importlib.util.spec_from_file_location('wism_planner', sys.argv[1] + "
-              "'/__init__.py', submodule_search_locations=[sys.argv[1]])\n"
-              "sys.modules['wism_planner'] = importlib.util.module_from_spec(spec)\n"
-              "spec.loader.exec_module(sys.modules['wism_planner'])\n"
-              'from wism_planner import etsp, kernel_cache\n'
-              'assert kernel_cache.__file__.startswith(sys.argv[1]), kernel_cache.__file__\n'
-              'etsp._dist(np.zeros((2, 2)), 0, 1)\n'
-              "kernel_cache.record('awism-ea', False)\n")
+    script = _IMPORT_COPY + (
+        'import numpy as np\n'
+        'from wism_planner import etsp, kernel_cache\n'
+        'assert kernel_cache.__file__.startswith(sys.argv[1]), kernel_cache.__file__\n'
+        'etsp._dist(np.zeros((2, 2)), 0, 1)\n'
+        "kernel_cache.record('awism-ea', False)\n")
     environment = {**os.environ, 'NUMBA_CACHE_DIR': str(tmp_path / 'numba')}
     result = subprocess.run([sys.executable, '-c', script, str(copy)], env=environment,
                             capture_output=True, text=True, timeout=120)

@@ -23,6 +23,8 @@ IRIS (:func:`solve_dtp`), the Dubins Interval Problem bound (:func:`dip_length`)
 Dubins maneuvers.  Nothing here needs ROS.
 """
 
+# First: the kernels below are cached by the package's own numba cache locators.
+from . import kernel_cache  # noqa: F401
 from .bound import dtsp_lower_bound, LowerBound
 from .dtp import DTPSolution, IrisParameters, solve_dtp
 from .dubins import dubins_length, dubins_lengths, dubins_maneuver, sample_maneuver

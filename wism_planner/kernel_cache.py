@@ -39,12 +39,18 @@ chain of callers first, which the warm-up then loads.
 ``benchmarks/compile.py --write-hints`` writes the file; a child that fails only leaves its
 kernels to the warm-up.
 
+numba's own cache keys a kernel on its source file alone, though the kernel holds the
+code of the kernels it calls from other modules; this package's kernels are keyed on all
+of its sources instead (:func:`sources_digest`, by cache locators put first in numba's
+list when the package is imported), so a changed callee compiles its callers again.
+
 What cannot wait for a compile runs a kernel's own Python function instead
 (:func:`interpreted`; :func:`runnable` inside :func:`interpreting`).
 """
 
 import ast
 import contextlib
+import functools
 import hashlib
 import importlib
 import json
@@ -59,7 +65,7 @@ import threading
 import types as python_types
 
 import numba
-from numba.core import types
+from numba.core import caching, types
 from numba.core.registry import CPUDispatcher
 import numpy as np
 
@@ -75,7 +81,8 @@ _CHILD_EXIT_SECONDS = 5.0
 # checkout beside a release) would otherwise overwrite each other's record at every start,
 # and each would warm up by planning (1.9 s instead of 0.6 s).  An upgrade in place
 # overwrites its own.
-_INSTALL = hashlib.sha256(str(Path(__file__).resolve().parent).encode()).hexdigest()[:12]
+_PACKAGE_DIR = Path(__file__).resolve().parent
+_INSTALL = hashlib.sha256(str(_PACKAGE_DIR).encode()).hexdigest()[:12]
 
 
 # Interpreted copies of kernels (see interpreted()), and the threads that run them.
@@ -127,12 +134,63 @@ def compiled_here() -> int:
     return cache_misses() - _PROBE_MISSES[0]
 
 
+@functools.lru_cache(maxsize=None)
+def sources_digest() -> bytes:
+    """Return a digest of the package's Python sources (their names and contents)."""
+    digest = hashlib.sha256()
+    for source in sorted(_PACKAGE_DIR.glob('*.py')):
+        digest.update(source.name.encode() + b'\0' + source.read_bytes())
+    return digest.digest()
+
+
+def _package_locator(base: type) -> type:
+    """
+    Return numba's cache locator ``base``, for this package's kernels, stamped by all sources.
+
+    numba keys a kernel's cache on its own source file only, yet a cached kernel holds
+    the code of every kernel it calls: after a change to a callee in another module (a
+    checkout's ``git pull``) its callers would load the old callee's code.  Stamped by
+    every source of the package, any change compiles every kernel again.
+    """
+    class PackageLocator(base):
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if Path(py_file).resolve().parent != _PACKAGE_DIR:
+                return None
+            return super().from_function(py_func, py_file)
+
+        def get_source_stamp(self):
+            return sources_digest()
+
+    PackageLocator.__name__ = PackageLocator.__qualname__ = f'Package{base.__name__}'
+    return PackageLocator
+
+
+def _install_locators() -> None:
+    """Put the package's locators first in numba's list (the kernels are defined after)."""
+    # Public names since numba 0.59, underscored before.
+    impl = getattr(caching, 'CacheImpl', None) or caching._CacheImpl
+    if any(getattr(locator, 'package_dir', None) == _PACKAGE_DIR
+           for locator in impl._locator_classes):
+        return
+    bases = [getattr(caching, name, None) or getattr(caching, '_' + name)
+             for name in ('UserProvidedCacheLocator', 'InTreeCacheLocator',
+                          'UserWideCacheLocator')]
+    locators = [_package_locator(base) for base in bases]
+    for locator in locators:
+        locator.package_dir = _PACKAGE_DIR
+    impl._locator_classes[:0] = locators
+
+
+_install_locators()
+
+
 def _key(method: str, with_model: bool) -> str:
     digest = hashlib.sha256()
     for part in (method, str(with_model), numba.__version__, sys.version, sys.platform):
         digest.update(part.encode() + b'\0')
-    for source in sorted(Path(__file__).parent.glob('*.py')):
-        digest.update(source.name.encode() + b'\0' + source.read_bytes())
+    digest.update(sources_digest())
     return digest.hexdigest()
 
 
