@@ -14,12 +14,14 @@
 
 
 import time
+import types
 
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 from support import euclidean_length
 
+from wism_planner import ea as ea_module
 from wism_planner.ea import (_breed, _cut_points, _select, _tournament, EAParameters, evolve,
                              order_crossover, random_population, seed_state, simple_inversion)
 
@@ -219,6 +221,31 @@ def test_batched_evaluation_runs_the_same_search(min_batch):
     with pytest.raises(ValueError, match='min_batch'):
         evolve(random_population(25, 24, 0), parameters, evaluate_many=evaluate_many,
                max_generations=1, min_batch=0)
+
+
+def test_no_batch_is_smaller_than_min_batch_when_enough_rows_are_left(monkeypatch):
+    """
+    A clock where a row takes 1 ms: batches of 4-5 rows (5 ms of work, at least 4).
+
+    24 rows in batches of 4 or 5 can leave fewer than 4 for last: they join the batch
+    before (evaluate_many's threads each get a row).
+    """
+    clock = [0.0]
+    monkeypatch.setattr(ea_module, 'time', types.SimpleNamespace(perf_counter=lambda: clock[0]))
+    points = np.random.default_rng(4).uniform(size=(25, 2))
+    evaluate = tour_length(points)
+    batches = []
+
+    def evaluate_many(rows):
+        batches.append(len(rows))
+        clock[0] += 1e-3 * len(rows)
+        return np.array([evaluate(row) for row in rows])
+
+    evolve(random_population(25, 24, np.random.default_rng(1)),
+           EAParameters(population_size=24, elite_size=3), seed=7, max_generations=3,
+           evaluate_many=evaluate_many, min_batch=4)
+    assert min(batches) >= 4, batches
+    assert sum(batches) == 24 * 4
 
 
 def test_cancellation_stops_a_slow_batch_evaluator_promptly():

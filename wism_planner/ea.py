@@ -351,6 +351,9 @@ def evolve(initial_population, parameters: EAParameters, *, surrogate=None,
                 done += 1
                 continue
             stop = min(len(rows), done + batch_rows)
+            if len(rows) - stop < min_batch:
+                # The rows left would make a batch below min_batch: they join this one.
+                stop = len(rows)
             t_batch = time.perf_counter()
             out[done:stop] = evaluate_many(rows[done:stop])
             per_row = max((time.perf_counter() - t_batch) / (stop - done), 1e-7)
