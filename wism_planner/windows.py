@@ -80,8 +80,8 @@ def canonical_window(idx):
 
 # The key and the table lookup are inlined into the surrogate's window evaluations: a
 # call passes its arrays with atomic reference counting, which took longer than the
-# work (2000 EA generations at n = 100 in 0.76-0.80 s, 0.46-0.61 s inlined, the same
-# search).
+# work (benchmarks/surrogate.py at n = 100, fresh caches, side by side: a cached window
+# 0.0754 us, 0.0348 us inlined; the EA 331 k evaluations/s, 573 k inlined).
 @nb.njit(cache=True, nogil=True, error_model='numpy', inline='always')
 def canonical_key(idx, n):
     """Turn window ``idx`` (of targets below ``n``) to canonical orientation; its key."""
