@@ -267,6 +267,15 @@ def _package_copy(tmp_path) -> Path:
     return copy
 
 
+def _run_in_copy(script, copy, tmp_path) -> str:
+    """Run ``script`` on the package ``copy`` (its numba cache in tmp_path); its stdout."""
+    environment = {**os.environ, 'NUMBA_CACHE_DIR': str(tmp_path / 'numba')}
+    result = subprocess.run([sys.executable, '-c', _IMPORT_COPY + script, str(copy)],
+                            env=environment, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
 def test_a_changed_callee_in_another_module_compiles_its_callers_again(tmp_path):
     """
     A kernel's cache is keyed by its own file in numba, but its code holds its callees'.
@@ -276,17 +285,12 @@ def test_a_changed_callee_in_another_module_compiles_its_callers_again(tmp_path)
     with the new callee, not load the old one.  Unchanged sources load from the cache.
     """
     copy = _package_copy(tmp_path)
-    script = _IMPORT_COPY + (
-        'from wism_planner import dtp\n'
-        'print(dtp.clamp_heading(0.5, 0.0, 1.0), '
-        'sum(dtp.clamp_heading.stats.cache_hits.values()))\n')
-    environment = {**os.environ, 'NUMBA_CACHE_DIR': str(tmp_path / 'numba')}
+    script = ('from wism_planner import dtp\n'
+              'print(dtp.clamp_heading(0.5, 0.0, 1.0), '
+              'sum(dtp.clamp_heading.stats.cache_hits.values()))\n')
 
     def run():
-        result = subprocess.run([sys.executable, '-c', script, str(copy)], env=environment,
-                                capture_output=True, text=True, timeout=120)
-        assert result.returncode == 0, result.stderr
-        value, hits = result.stdout.split()
+        value, hits = _run_in_copy(script, copy, tmp_path).split()
         return float(value), int(hits)
 
     # 0.5 lies in the interval [0, 1]: it is returned as it is.
@@ -307,16 +311,11 @@ def test_another_install_keeps_its_own_record(tmp_path, monkeypatch):
     copy = _package_copy(tmp_path)
     with open(copy / 'etsp.py', 'a') as stream:
         stream.write('# another version\n')
-    script = _IMPORT_COPY + (
-        'import numpy as np\n'
-        'from wism_planner import etsp, kernel_cache\n'
-        'assert kernel_cache.__file__.startswith(sys.argv[1]), kernel_cache.__file__\n'
-        'etsp._dist(np.zeros((2, 2)), 0, 1)\n'
-        "kernel_cache.record('awism-ea', False)\n")
-    environment = {**os.environ, 'NUMBA_CACHE_DIR': str(tmp_path / 'numba')}
-    result = subprocess.run([sys.executable, '-c', script, str(copy)], env=environment,
-                            capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
+    _run_in_copy('import numpy as np\n'
+                 'from wism_planner import etsp, kernel_cache\n'
+                 'assert kernel_cache.__file__.startswith(sys.argv[1]), kernel_cache.__file__\n'
+                 'etsp._dist(np.zeros((2, 2)), 0, 1)\n'
+                 "kernel_cache.record('awism-ea', False)\n", copy, tmp_path)
     assert len(list(records.iterdir())) == 2
     assert kernel_cache.load('awism-ea', False) is True
 

@@ -154,6 +154,8 @@ def _package_locator(base: type) -> type:
     """
     class PackageLocator(base):
 
+        package_dir = _PACKAGE_DIR
+
         @classmethod
         def from_function(cls, py_func, py_file):
             if Path(py_file).resolve().parent != _PACKAGE_DIR:
@@ -177,10 +179,7 @@ def _install_locators() -> None:
     bases = [getattr(caching, name, None) or getattr(caching, '_' + name)
              for name in ('UserProvidedCacheLocator', 'InTreeCacheLocator',
                           'UserWideCacheLocator')]
-    locators = [_package_locator(base) for base in bases]
-    for locator in locators:
-        locator.package_dir = _PACKAGE_DIR
-    impl._locator_classes[:0] = locators
+    impl._locator_classes[:0] = [_package_locator(base) for base in bases]
 
 
 _install_locators()
