@@ -20,6 +20,7 @@ Run as a script (``python test/conftest.py``), it warms every method up: what a 
 the suite on every core does first (:func:`pytest_configure`).
 """
 
+from concurrent.futures import ProcessPoolExecutor
 import json
 import logging
 import os
@@ -142,5 +143,7 @@ if __name__ == '__main__':
     from wism_planner.solver import METHODS, warm_up
     # Every method's kernels on the same processes: no core waits for the next method.
     kernel_cache.precompile(','.join(METHODS))
-    for method in METHODS:
-        warm_up(method)
+    # Then the methods' warm-up plans (which write their records), on every core too: one
+    # after another they took ~11 s of one core.
+    with ProcessPoolExecutor(usable_cores()) as pool:
+        list(pool.map(warm_up, METHODS))
